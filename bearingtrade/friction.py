@@ -1,0 +1,107 @@
+"""Bearing-set friction torque: the three Todd/Johnson components (paper Eqs. 31-41).
+
+SI units: N, m, N*m, rad. Pure numpy, broadcasting.
+
+``n_b`` is the number of balls in the whole set (both bearings of the pair;
+48 for Table 1). The torque is the steady rolling (breakaway) torque about the
+joint axis, Eq. 35 with the corrections of NOTES 5 (third term over r_b, not r_i).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+#: Standard gravity  [m/s^2], used by the breakaway relation (Eq. 41).
+STANDARD_GRAVITY = 9.80665
+#: One ounce-force inch in newton-metres (NOTES: 1 oz-in = 7.0615518e-3 N*m).
+NM_PER_OZIN = 7.0615518e-3
+
+# Eq. 37 constants, derived rather than typed in (NOTES 1): cbrt(3/2) etc.
+A1_CONSTANT = 1.5 ** (1.0 / 3.0)                 # 1.14471 (printed 1.1447)
+A2_CONSTANT = 0.5 * 1.5 ** (2.0 / 3.0)           # 0.65519 (printed 0.655)
+A3_CONSTANT = (3.0 / 32.0) * 1.5 ** (1.0 / 3.0)  # 0.10732 (printed 0.108)
+
+
+def spin_torque(n_balls: ArrayLike, sliding_mu: ArrayLike, ball_load: ArrayLike,
+                semi_major_axis: ArrayLike, spin_coeff: ArrayLike,
+                contact_angle: ArrayLike) -> np.ndarray:
+    """Spin microslip torque of the set, ``n_b C_z mu P b sin(beta)``  [N*m] (Eq. 35, term 1; Eq. 31)."""
+    return (np.asarray(n_balls, dtype=float) * spin_coeff * sliding_mu * ball_load
+            * semi_major_axis * np.sin(contact_angle))
+
+
+def conformity_torque(n_balls: ArrayLike, sliding_mu: ArrayLike, ball_load: ArrayLike,
+                      semi_major_axis: ArrayLike, ball_radius: ArrayLike,
+                      conformity_coeff_inner: ArrayLike, conformity_coeff_outer: ArrayLike,
+                      inner_contact_radius: ArrayLike, outer_contact_radius: ArrayLike) -> np.ndarray:
+    """Conformity (Heathcote) microslip torque, ``n_b (mu P b^2 / 2 r_b^2)(C_ri R_o + C_ro R_i)``  [N*m].
+
+    Eq. 35, term 2 (from Eqs. 10 and 32). The paper, and this code, take the
+    same eps at both contacts, so C_ri = C_ro.
+    """
+    rb = np.asarray(ball_radius, dtype=float)
+    return (np.asarray(n_balls, dtype=float) * 0.5 * sliding_mu * ball_load * semi_major_axis**2 / rb**2
+            * (conformity_coeff_inner * outer_contact_radius + conformity_coeff_outer * inner_contact_radius))
+
+
+def hysteresis_torque(n_balls: ArrayLike, hysteresis_loss_factor: ArrayLike, ball_load: ArrayLike,
+                      ball_radius: ArrayLike, semi_minor_inner: ArrayLike, semi_minor_outer: ArrayLike,
+                      inner_contact_radius: ArrayLike, outer_contact_radius: ArrayLike) -> np.ndarray:
+    """Material hysteresis torque, ``n_b (3/32)(alpha P / r_b)(a_i R_o + a_o R_i)``  [N*m].
+
+    Eq. 35, term 3 (Eqs. 3, 10, 33); the printed ``r_i`` is r_b (NOTES 5), as
+    Eq. 37's A3 confirms. alpha is a loss fraction (Table 1: 0.05 % = 5e-4).
+    """
+    return (np.asarray(n_balls, dtype=float) * (3.0 / 32.0) * hysteresis_loss_factor * ball_load
+            / np.asarray(ball_radius, dtype=float)
+            * (semi_minor_inner * outer_contact_radius + semi_minor_outer * inner_contact_radius))
+
+
+def nondimensional_torque(compression: ArrayLike, conformity: ArrayLike, poisson_ratio: ArrayLike,
+                          sliding_mu: ArrayLike, hysteresis_loss_factor: ArrayLike,
+                          contact_angle: ArrayLike, inner_radius_ratio: ArrayLike,
+                          outer_radius_ratio: ArrayLike, spin_coeff: ArrayLike,
+                          conformity_coeff_inner: ArrayLike, conformity_coeff_outer: ArrayLike
+                          ) -> np.ndarray:
+    """Nondimensional torque ``T/(n_b P r_b)``  [-] (Eqs. 36-37).
+
+    ``A1 X + A2 X^2 + A3 Y`` with ``X = [K c/(c-1) (1-nu^2)]^(1/3)`` and
+    ``Y = [K (1-nu^2)]^(1/3)``. ``inner_radius_ratio = R_i/r_b``,
+    ``outer_radius_ratio = R_o/r_b``. The C coefficients still depend on eps,
+    which depends on b/r_b, so Eq. 36 is an identity with Eq. 35, not a shortcut.
+    """
+    c = np.asarray(conformity, dtype=float)
+    one_minus_nu2 = 1.0 - np.asarray(poisson_ratio, dtype=float) ** 2
+    x = np.cbrt(compression * c / (c - 1.0) * one_minus_nu2)
+    y = np.cbrt(compression * one_minus_nu2)
+    ri = np.asarray(inner_radius_ratio, dtype=float)
+    ro = np.asarray(outer_radius_ratio, dtype=float)
+    a1 = A1_CONSTANT * sliding_mu * spin_coeff * np.sin(contact_angle)
+    a2 = A2_CONSTANT * sliding_mu * (conformity_coeff_inner * ro + conformity_coeff_outer * ri)
+    a3 = A3_CONSTANT * hysteresis_loss_factor * (np.cbrt(ri / (1.0 + ri)) * ro + np.cbrt(ro / (ro - 1.0)) * ri)
+    return a1 * x + a2 * x**2 + a3 * y
+
+
+def gravity_torque_capacity(cg_radius: ArrayLike, moving_mass: ArrayLike,
+                            gravity: ArrayLike = STANDARD_GRAVITY) -> np.ndarray:
+    """Largest gravity torque of the breakaway test, ``r_cg m_j g``  [N*m] (Eq. 41 at 90 deg)."""
+    return np.asarray(cg_radius, dtype=float) * np.asarray(moving_mass, dtype=float) * gravity
+
+
+def breakaway_torque(breakaway_angle: ArrayLike, cg_radius: ArrayLike, moving_mass: ArrayLike,
+                     gravity: ArrayLike = STANDARD_GRAVITY) -> np.ndarray:
+    """Torque at breakaway, ``T = r_cg m_j g sin(theta)``  [N*m] (Eq. 41). theta in [rad]."""
+    return gravity_torque_capacity(cg_radius, moving_mass, gravity) * np.sin(breakaway_angle)
+
+
+def breakaway_angle(torque: ArrayLike, cg_radius: ArrayLike, moving_mass: ArrayLike,
+                    gravity: ArrayLike = STANDARD_GRAVITY) -> np.ndarray:
+    """Predicted breakaway angle ``theta = asin(T / (r_cg m_j g))``  [rad] (Eq. 41 inverted).
+
+    NaN where T exceeds r_cg m_j g: the joint then never breaks away under
+    gravity alone (callers report this rather than fail).
+    """
+    ratio = np.asarray(torque, dtype=float) / gravity_torque_capacity(cg_radius, moving_mass, gravity)
+    with np.errstate(invalid="ignore"):
+        return np.where(ratio <= 1.0, np.arcsin(np.clip(ratio, -1.0, 1.0)), np.nan)

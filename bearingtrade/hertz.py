@@ -1,0 +1,123 @@
+"""Hertz contact of a ball between two races (paper Appendix, Eqs. A1-A4, 8, 38, 39).
+
+Everything here is SI: metres, newtons, pascals, radians. Every function is
+pure numpy and broadcasts, so it accepts scalars and arrays alike.
+
+Reading of the paper (see ``shared/reference/NOTES.md``, points 1-4):
+
+* The elastic constant is ``k = (1 - nu^2) / (pi E)`` for two bodies of the
+  same steel (NOTES 1).
+* Each semi-axis is taken from the *circular-contact* formula using only the
+  curvature in its own direction (Eqs. A3, A4). That is the paper's
+  simplification of the elliptical Hertz problem; it is what reproduces the
+  constants of Eq. 37 exactly.
+* Eq. A4 as printed has ``r_b - R_i`` for the inner race; the inner race is
+  convex towards the ball, so it must be ``r_b + R_i`` (NOTES 2).
+* ``r_b`` is the ball *radius* (Table 1 mislabels it "diameter", NOTES 4).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+_THREE_PI_OVER_TWO = 1.5 * np.pi
+
+
+def hertz_elastic_constant(youngs_modulus: ArrayLike, poisson_ratio: ArrayLike) -> np.ndarray:
+    """Elastic constant ``k = (1 - nu^2) / (pi E)``  [1/Pa].
+
+    Parameters
+    ----------
+    youngs_modulus : Young's modulus E of ball and races  [Pa]
+    poisson_ratio : Poisson's ratio nu  [-]
+
+    Notes
+    -----
+    NOTES point 1; used in Eqs. A3 and A4. Assumes ball and races are the
+    same material.
+    """
+    nu = np.asarray(poisson_ratio, dtype=float)
+    return (1.0 - nu**2) / (np.pi * np.asarray(youngs_modulus, dtype=float))
+
+
+def ball_normal_load(axial_preload: ArrayLike, balls_per_bearing: ArrayLike,
+                     contact_angle: ArrayLike) -> np.ndarray:
+    """Normal load on one ball, ``P = F_a / (Z sin beta)``  [N].
+
+    Parameters
+    ----------
+    axial_preload : axial preload F_a carried by *each* bearing of the pair  [N]
+    balls_per_bearing : Z, balls in one bearing  [-]
+    contact_angle : beta  [rad]
+
+    Notes
+    -----
+    NOTES point 7: Table 1's "P = 110 N" is the axial preload of each bearing of
+    the matched pair; the balls of one bearing share it equally. This is the only
+    reading that gives the paper's torque magnitude.
+    """
+    return np.asarray(axial_preload, dtype=float) / (
+        np.asarray(balls_per_bearing, dtype=float) * np.sin(contact_angle))
+
+
+def outer_contact_radius(inner_race_radius: ArrayLike, ball_radius: ArrayLike,
+                         contact_angle: ArrayLike) -> np.ndarray:
+    """Radius from the bearing axis to the outer contact, ``R_o = R_i + 2 r_b cos beta``  [m].
+
+    Eq. 8 of the paper, rearranged (NOTES point 3).
+    """
+    return np.asarray(inner_race_radius, dtype=float) + 2.0 * np.asarray(ball_radius, dtype=float) * np.cos(contact_angle)
+
+
+def conformity_ratio(groove_radius: ArrayLike, ball_radius: ArrayLike) -> np.ndarray:
+    """Conformity ratio ``c = r_g / r_b``  [-] (Eq. 39). Physical only for c > 1."""
+    return np.asarray(groove_radius, dtype=float) / np.asarray(ball_radius, dtype=float)
+
+
+def compression_parameter(ball_load: ArrayLike, youngs_modulus: ArrayLike,
+                          ball_radius: ArrayLike) -> np.ndarray:
+    """Bearing compression parameter ``K = P / (E r_b^2)``  [-] (Eq. 38)."""
+    return np.asarray(ball_load, dtype=float) / (
+        np.asarray(youngs_modulus, dtype=float) * np.asarray(ball_radius, dtype=float) ** 2)
+
+
+def contact_semi_major_axis(ball_load: ArrayLike, elastic_constant: ArrayLike,
+                            ball_radius: ArrayLike, groove_radius: ArrayLike) -> np.ndarray:
+    """Semi-major axis ``b`` of the contact ellipse, across the groove  [m] (Eq. A3).
+
+    ``b = cbrt((3 pi / 2) P k r_g r_b / (r_g - r_b))``. The transverse curvature
+    of the groove (radius r_g) conforms to the ball (radius r_b). Taken equal at
+    the inner and outer contacts, as the paper does (both grooves share r_g).
+    Requires r_g > r_b.
+    """
+    rg = np.asarray(groove_radius, dtype=float)
+    rb = np.asarray(ball_radius, dtype=float)
+    return np.cbrt(_THREE_PI_OVER_TWO * np.asarray(ball_load, dtype=float)
+                   * np.asarray(elastic_constant, dtype=float) * rg * rb / (rg - rb))
+
+
+def contact_semi_minor_axis_inner(ball_load: ArrayLike, elastic_constant: ArrayLike,
+                                  ball_radius: ArrayLike, inner_contact_radius: ArrayLike) -> np.ndarray:
+    """Semi-minor axis ``a_i`` of the inner contact, along the rolling direction  [m] (Eq. A4).
+
+    ``a_i = cbrt((3 pi / 2) P k r_b R_i / (r_b + R_i))`` -- the printed
+    ``r_b - R_i`` is a sign typo (NOTES point 2): the inner race is convex.
+    """
+    rb = np.asarray(ball_radius, dtype=float)
+    ri = np.asarray(inner_contact_radius, dtype=float)
+    return np.cbrt(_THREE_PI_OVER_TWO * np.asarray(ball_load, dtype=float)
+                   * np.asarray(elastic_constant, dtype=float) * rb * ri / (rb + ri))
+
+
+def contact_semi_minor_axis_outer(ball_load: ArrayLike, elastic_constant: ArrayLike,
+                                  ball_radius: ArrayLike, outer_contact_radius: ArrayLike) -> np.ndarray:
+    """Semi-minor axis ``a_o`` of the outer contact, along the rolling direction  [m] (Eq. A4).
+
+    ``a_o = cbrt((3 pi / 2) P k r_b R_o / (R_o - r_b))``: the outer race is
+    concave towards the ball.
+    """
+    rb = np.asarray(ball_radius, dtype=float)
+    ro = np.asarray(outer_contact_radius, dtype=float)
+    return np.cbrt(_THREE_PI_OVER_TWO * np.asarray(ball_load, dtype=float)
+                   * np.asarray(elastic_constant, dtype=float) * rb * ro / (ro - rb))

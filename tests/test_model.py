@@ -1,0 +1,125 @@
+"""The whole model against the NOTES Table 1 reference values and the paper's relations."""
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from bearingtrade import friction, model
+from bearingtrade.friction import NM_PER_OZIN
+
+REL = 1e-3  # the NOTES quote 4 significant figures: 0.1 %
+
+
+def test_table1_total_and_components(table1):
+    e = model.evaluate(table1)
+    # fails if any reading of NOTES 1-10 changes
+    assert_allclose(e.torque_Nm, 3.825e-3, rtol=REL)
+    assert_allclose(e.torque_Nm / NM_PER_OZIN, 0.5417, rtol=REL)
+    assert_allclose(e.components_Nm["spin"], 9.783e-4, rtol=REL)
+    assert_allclose(e.components_Nm["conformity"], 2.802e-3, rtol=REL)
+    assert_allclose(e.components_Nm["hysteresis"], 4.476e-5, rtol=REL)
+    assert_allclose(sum(e.components_Nm.values()), e.torque_Nm, rtol=1e-14)
+
+
+def test_table1_contact_state(table1):
+    c = model.evaluate(table1).contact
+    assert_allclose(c.ball_load_N, 17.71, rtol=REL)
+    assert_allclose(c.compression_parameter, 1.455e-4, rtol=REL)
+    assert_allclose(c.semi_major_axis_m, 1.004e-4, rtol=REL)
+    assert_allclose(c.semi_minor_axis_inner_m, 4.426e-5, rtol=REL)
+    assert_allclose(c.semi_minor_axis_outer_m, 4.671e-5, rtol=REL)
+    assert_allclose(c.epsilon, 0.1625, rtol=REL)
+    assert_allclose(c.delta, 0.3581, rtol=REL)
+    assert_allclose(c.spin_coefficient, 0.1476, rtol=REL)
+    assert_allclose(c.conformity_coefficient, 0.06864, rtol=REL)
+
+
+def test_nondimensional_eq36_equals_dimensional_eq35(table1):
+    e = model.evaluate(table1)
+    assert_allclose(e.nondimensional_torque, 5.769e-3, rtol=REL)
+    via_eq35 = e.torque_Nm / (e.n_balls * e.contact.ball_load_N * table1["ball_radius_m"])
+    assert_allclose(e.nondimensional_torque, via_eq35, rtol=1e-12)
+    # and over a grid of angles and preloads
+    grid = dict(table1, contact_angle_deg=np.linspace(2, 80, 40)[:, None],
+                axial_preload_N=np.geomspace(1, 2000, 30)[None, :])
+    g = model.evaluate(grid)
+    assert_allclose(g.nondimensional_torque, g.torque_Nm / (g.n_balls * g.contact.ball_load_N * 7.8e-4), rtol=1e-11)
+
+
+def test_eq37_constants_follow_from_hertz_constant():
+    assert_allclose(friction.A1_CONSTANT, 1.1447, atol=5e-5)
+    assert_allclose(friction.A2_CONSTANT, 0.655, atol=5e-4)
+    assert_allclose(friction.A3_CONSTANT, 0.108, atol=1e-3)  # printed 0.108 (rounded up), exact 0.10732
+    assert_allclose(friction.A3_CONSTANT, 0.10732, atol=5e-6)
+
+
+def test_nondimensional_invariance_under_scaling(table1):
+    # Eq. 40: T/(n_b P r_b) depends only on the eight groups. Scale all lengths by s and the
+    # load by s^2 (K fixed): the nondimensional torque must not change; T scales as s^3.
+    e0 = model.evaluate(table1)
+    s = 3.7
+    scaled = dict(table1, ball_radius_m=table1["ball_radius_m"] * s, groove_radius_m=table1["groove_radius_m"] * s,
+                  inner_race_radius_m=table1["inner_race_radius_m"] * s, axial_preload_N=table1["axial_preload_N"] * s**2)
+    e1 = model.evaluate(scaled)
+    assert_allclose(e1.nondimensional_torque, e0.nondimensional_torque, rtol=1e-12)
+    assert_allclose(e1.torque_Nm, e0.torque_Nm * s**3, rtol=1e-12)
+
+
+def test_literal_and_pure_rolling_variants(table1):
+    assert_allclose(model.evaluate(table1, kinematics="literal").torque_Nm, 3.705e-3, rtol=REL)
+    # pure rolling: eps = 0. Force it through a zero contact-angle spin by patching eps.
+    c = model.contact_state(table1)
+    from dataclasses import replace
+    from bearingtrade import strip
+    e1, e2 = strip.slip_bands(0.0)
+    rolled = replace(c, epsilon=0.0, spin_coefficient=strip.spin_coefficient(e1, e2),
+                     conformity_coefficient=strip.conformity_coefficient(e1, e2))
+    assert_allclose(sum(model.paper_components(table1, rolled).values()), 3.334e-3, rtol=REL)
+
+
+def test_measured_breakaway_torque():
+    t = friction.breakaway_torque(np.deg2rad(54.2), 0.0118, 0.034)
+    assert_allclose(t, 3.191e-3, rtol=REL)
+    assert_allclose(t / NM_PER_OZIN, 0.4519, rtol=REL)
+    assert_allclose(np.rad2deg(friction.breakaway_angle(t, 0.0118, 0.034)), 54.2, rtol=1e-12)
+    assert np.isnan(friction.breakaway_angle(1.0, 0.0118, 0.034))
+
+
+@pytest.mark.parametrize("fa, ozin", [(55, 0.1839), (110, 0.5417), (220, 1.634), (440, 5.014)])
+def test_fig11_values(table1, fa, ozin):
+    assert_allclose(model.torque(dict(table1, axial_preload_N=fa)) / NM_PER_OZIN, ozin, rtol=REL)
+
+
+def test_fig11_monotonic_convex_log_slope(table1):
+    fa = np.geomspace(20, 2000, 200)
+    t = model.torque(dict(table1, axial_preload_N=fa))
+    assert np.all(np.diff(t) > 0)
+    lin = np.linspace(20, 2000, 200)
+    t_lin = model.torque(dict(table1, axial_preload_N=lin))
+    assert np.all(np.diff(t_lin, 2) > 0)  # convex
+    slope = np.gradient(np.log(t), np.log(fa))
+    # NOTES: the log-slope rises from 1.45 (about 20 N) to 1.64 (about 900 N), tending to 5/3
+    s20, s900 = np.interp(np.log([20, 900]), np.log(fa), slope)
+    assert_allclose([s20, s900], [1.45, 1.64], atol=0.01)
+    assert np.all(np.diff(slope) > 0) and np.all(slope < 5 / 3)
+    assert np.all(slope < 5 / 3 + 1e-6)
+
+
+def test_sensitivity_matches_notes(table1):
+    t0 = model.torque(table1)
+    lo = model.torque(dict(table1, axial_preload_N=99.0)) / t0 - 1
+    hi = model.torque(dict(table1, axial_preload_N=121.0)) / t0 - 1
+    assert_allclose([lo, hi], [-0.153, 0.163], atol=1.5e-3)
+    mu = model.torque(dict(table1, sliding_mu=0.33)) / t0 - 1
+    assert_allclose(mu, 0.099, atol=1.5e-3)
+    alpha = model.torque(dict(table1, hysteresis_loss_factor=1e-3)) / t0 - 1
+    assert_allclose(alpha, 0.012, atol=1e-3)
+
+
+def test_vectorised_equals_scalar_loop(table1):
+    rng = np.random.default_rng(1)
+    beta = rng.uniform(3, 60, 300)
+    fa = rng.uniform(5, 800, 300)
+    vec = model.torque(dict(table1, contact_angle_deg=beta, axial_preload_N=fa))
+    scalar = np.array([float(model.torque(dict(table1, contact_angle_deg=float(b), axial_preload_N=float(f))))
+                       for b, f in zip(beta, fa)])
+    assert_allclose(vec, scalar, rtol=1e-12)
