@@ -1,0 +1,200 @@
+"""Trade-study PNGs. matplotlib is imported here only, with the headless Agg backend.
+
+Each figure has a title naming the joint, labelled axes with units, and is
+written atomically; the same input gives the same bytes (no timestamps).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .friction import NM_PER_OZIN
+from .outputs import atomic_write
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    plt.rcParams.update({"figure.dpi": 100, "savefig.dpi": 110, "axes.grid": True, "grid.alpha": 0.3,
+                         "font.size": 9, "svg.hashsalt": "bearingtrade"})
+    return plt
+
+
+def _save(fig, path: str | Path) -> Path:
+    plt = _plt()
+    try:
+        fig.tight_layout()
+        return atomic_write(path, lambda fh: fig.savefig(fh, format="png", metadata={"Software": None}),
+                            binary=True)
+    finally:
+        plt.close(fig)
+
+
+def _ozin_axis(ax):
+    sec = ax.secondary_yaxis("right", functions=(lambda t: t / NM_PER_OZIN * 1e-3, lambda o: o * NM_PER_OZIN * 1e3))
+    sec.set_ylabel("torque [oz-in]")
+    return sec
+
+
+def plot_sweep_angle(report: dict[str, Any], path) -> Path:
+    plt = _plt()
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.4))
+    beta = np.asarray(report["contact_angle_deg"])
+    colors = plt.cm.viridis(np.linspace(0.1, 0.85, len(report["curves"])))
+    for col, c in zip(colors, report["curves"]):
+        lab = f"{c['preload_scale']:g}x preload ({c['axial_preload_N']:.4g} N)"
+        ax1.plot(beta, np.asarray(c["nondimensional_torque"], dtype=float) * 1e3, color=col, label=lab)
+        m = c["minimum"]
+        ax1.plot(m["contact_angle_deg"], m["nondimensional_torque"] * 1e3, "o", color=col, ms=7, mec="k")
+        ax1.annotate(f"min {m['contact_angle_deg']:.2f} deg", (m["contact_angle_deg"], m["nondimensional_torque"] * 1e3),
+                     textcoords="offset points", xytext=(6, 6), fontsize=8, color=col)
+        ax2.semilogy(beta, np.asarray(c["torque_Nm"], dtype=float) * 1e3, color=col, label=lab)
+    nom = report["nominal_contact_angle_deg"]
+    for ax in (ax1, ax2):
+        ax.axvline(nom, color="0.4", ls="--", lw=1)
+        ax.set_xlabel("contact angle beta [deg]")
+    ax1.text(nom, ax1.get_ylim()[1], f" nominal {nom:g} deg", va="top", fontsize=8, color="0.3")
+    ax1.set_ylabel("nondimensional torque T/(n_b P r_b)  [x1e-3]")
+    ax1.set_title("Objective (Fig. 10): minimum marked")
+    ax1.legend(fontsize=8)
+    ax2.set_ylabel("torque T [mN*m]")
+    ax2.set_title("Dimensional torque at fixed preload (no interior minimum)")
+    fig.suptitle(f"{report['joint']}: friction torque vs contact angle", fontweight="bold")
+    return _save(fig, path)
+
+
+def plot_sweep_preload(report: dict[str, Any], path) -> Path:
+    plt = _plt()
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.4))
+    f = np.asarray(report["axial_preload_N"], dtype=float)
+    comps = report["components_Nm"]
+    ax1.stackplot(f, *[np.asarray(v) * 1e3 for v in comps.values()], labels=list(comps), alpha=0.55)
+    ax1.plot(f, np.asarray(report["torque_Nm"]) * 1e3, "k-", lw=1.6, label="total")
+    nom = report["nominal_axial_preload_N"]
+    ax1.axvline(nom, color="0.4", ls="--", lw=1)
+    ax1.text(nom, ax1.get_ylim()[1] * 0.97, f" nominal {nom:g} N", va="top", fontsize=8, color="0.3")
+    ax1.set_xlabel("axial preload F_a [N]")
+    ax1.set_ylabel("torque T [mN*m]")
+    sec = ax1.secondary_yaxis("right", functions=(lambda t: t * 1e-3 / NM_PER_OZIN, lambda o: o * NM_PER_OZIN * 1e3))
+    sec.set_ylabel("torque [oz-in]")
+    ax1.set_title("Torque and its components (Fig. 11)")
+    ax1.legend(loc="upper left", fontsize=8)
+    ax2.plot(f, np.asarray(report["nondimensional_torque"]) * 1e3, "C3-")
+    ax2.set_xlabel("axial preload F_a [N]")
+    ax2.set_ylabel("nondimensional torque T/(n_b P r_b)  [x1e-3]")
+    ax2.set_title("Nondimensional torque")
+    fig.suptitle(f"{report['joint']}: friction torque vs preload", fontweight="bold")
+    return _save(fig, path)
+
+
+def plot_map(report: dict[str, Any], path) -> Path:
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8.5, 5.6))
+    beta = np.asarray(report["contact_angle_deg"], dtype=float)
+    load = np.asarray(report["axial_preload_N"], dtype=float)
+    t = np.asarray(report["torque_Nm"], dtype=float) / NM_PER_OZIN
+    levels = np.geomspace(max(np.nanmin(t), 1e-12), np.nanmax(t), 16)
+    from matplotlib.colors import LogNorm
+    cs = ax.contourf(beta, load, t, levels=levels, norm=LogNorm(), cmap="viridis")
+    ax.contour(beta, load, t, levels=levels, colors="k", linewidths=0.3, alpha=0.5)
+    cb = fig.colorbar(cs, ax=ax, format="%.3g")
+    cb.set_label("friction torque T [oz-in]")
+    ridge = np.asarray(report["optimum_angle_deg"], dtype=float)
+    ax.plot(ridge, load, "r-", lw=2.2, label="minimum of T/(n_b P r_b) at each preload")
+    nb, nf = report["nominal_contact_angle_deg"], report["nominal_axial_preload_N"]
+    ax.plot(nb, nf, "w*", ms=14, mec="k", label=f"nominal design ({nb:g} deg, {nf:g} N)")
+    ax.set_xlabel("contact angle beta [deg]")
+    ax.set_ylabel("axial preload F_a [N]")
+    ax.legend(loc="lower right", fontsize=8, framealpha=0.9)
+    ax.set_title(f"{report['joint']}: torque map (contours of T; red = optimum angle)", fontweight="bold")
+    return _save(fig, path)
+
+
+def plot_compare(report: dict[str, Any], path) -> Path:
+    plt = _plt()
+    cols = [c for c in report["trends"] if c["varies"]]
+    ncols = 1 + max(len(cols), 1)
+    fig, axes = plt.subplots(1, ncols, figsize=(4.2 * ncols, 4.0), squeeze=False)
+    axes = axes[0]
+    meas = np.asarray(report["measured_Nm"]) * 1e3
+    pred = np.asarray(report["predicted_Nm"]) * 1e3
+    ax = axes[0]
+    ax.errorbar(pred, meas, yerr=np.asarray(report["sigma_Nm"]) * 1e3, fmt="o", ms=4, alpha=0.8, label="rows")
+    lo, hi = min(meas.min(), pred.min()), max(meas.max(), pred.max())
+    ax.plot([lo, hi], [lo, hi], "k--", lw=1, label="measured = predicted")
+    if report.get("band_Nm"):
+        b = report["band_Nm"]
+        ax.fill_between([lo, hi], [lo * b["low_ratio"], hi * b["low_ratio"]], [lo * b["high_ratio"], hi * b["high_ratio"]],
+                        color="C1", alpha=0.15, label="parameter-uncertainty band")
+    ax.set_xlabel("predicted torque [mN*m]")
+    ax.set_ylabel("measured torque [mN*m]")
+    if hi / max(lo, 1e-30) > 20:
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+    ax.set_title(f"RMSE {report['metrics']['rmse_Nm']:.3g} N*m, bias {report['metrics']['bias_pct']:+.1f}%")
+    ax.legend(fontsize=7)
+    resid = np.asarray(report["residual_standardized"])
+    for ax, col in zip(axes[1:], cols):
+        x = np.asarray(report["columns"][col["column"]], dtype=float)
+        ax.plot(x, resid, "o", ms=4, alpha=0.8)
+        ax.axhline(0, color="k", lw=1)
+        mark = " (significant)" if col["p_value"] is not None and col["p_value"] < 0.01 else ""
+        ax.set_title(f"vs {col['column']}: p = {col['p_value']:.2g}{mark}" if col["p_value"] is not None
+                     else f"vs {col['column']}", color="C3" if mark else "k")
+        ax.set_xlabel(col["column"].replace("_", " ") + f" [{col['unit']}]")
+        ax.set_ylabel(f"standardised residual ({report['error_model']})")
+    if not cols:
+        axes[1].text(0.5, 0.5, "no column varies", ha="center", transform=axes[1].transAxes)
+    fig.suptitle(f"{report['joint']}: model vs measurements", fontweight="bold")
+    return _save(fig, path)
+
+
+def plot_fit(report: dict[str, Any], path) -> Path:
+    plt = _plt()
+    x_name = report["x_column"]
+    x = np.asarray(report["columns"][x_name], dtype=float) if x_name else np.arange(len(report["measured_Nm"]))
+    order = np.argsort(x, kind="stable")
+    meas = np.asarray(report["measured_Nm"])[order] * 1e3
+    before = np.asarray(report["predicted_before_Nm"])[order] * 1e3
+    after = np.asarray(report["predicted_after_Nm"])[order] * 1e3
+    xs = x[order]
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6.4), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+    ax1.plot(xs, meas, "ko", ms=4, label="measured")
+    ax1.plot(xs, before, "C0.", ms=5, label=f"model before (RMSE {report['rmse_before_Nm']:.3g} N*m)")
+    ax1.plot(xs, after, "C3.", ms=5, label=f"model after: {' + '.join(report['with'])} (RMSE {report['rmse_after_Nm']:.3g} N*m)")
+    ax1.set_ylabel("torque [mN*m]")
+    ax1.legend(fontsize=8)
+    w = np.asarray(report["sigma_Nm"])[order] * 1e3
+    ax2.plot(xs, (meas - before) / w, "C0o", ms=3, label="before")
+    ax2.plot(xs, (meas - after) / w, "C3o", ms=3, label="after")
+    ax2.axhline(0, color="k", lw=1)
+    ax2.set_ylabel(f"residual / sigma ({report['error_model']})")
+    ax2.set_xlabel((x_name or "row").replace("_", " ") + (f" [{report['x_unit']}]" if x_name else ""))
+    ax2.legend(fontsize=8)
+    fig.suptitle(f"{report['joint']}: fit of {', '.join(report['with'])}", fontweight="bold")
+    return _save(fig, path)
+
+
+def plot_diagnose(report: dict[str, Any], path) -> Path:
+    plt = _plt()
+    cands = report["candidates"]
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 0.8 + 0.42 * max(len(cands), 3)))
+    names = [c["effect"] for c in cands][::-1]
+    dbic = [c["delta_bic"] for c in cands][::-1]
+    rmse = [c["rmse_Nm"] * 1e3 for c in cands][::-1]
+    best = report["verdict"]["effect"]
+    colors = ["C3" if n == best else "C0" for n in names]
+    ax1.barh(names, [min(d, 200) for d in dbic], color=colors)
+    ax1.axvline(6, color="k", ls=":", lw=1)
+    ax1.text(6, -0.6, " 6 = strong evidence", fontsize=7)
+    ax1.set_xlabel("delta BIC to the best candidate (lower = better, capped at 200)")
+    ax2.barh(names, rmse, color=colors)
+    ax2.axvline(report["baseline_rmse_Nm"] * 1e3, color="k", ls="--", lw=1, label="no effect added")
+    ax2.set_xlabel("RMSE after fitting the candidate [mN*m]")
+    ax2.legend(fontsize=8)
+    fig.suptitle(f"{report['joint']}: which effect is missing? verdict: {best or 'none'}", fontweight="bold")
+    return _save(fig, path)

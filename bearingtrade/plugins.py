@@ -1,0 +1,75 @@
+"""Loading user effects from Python files (``[plugins] files`` or ``--plugin``).
+
+A plug-in file is ordinary Python that declares effects with
+:func:`bearingtrade.effect`; every module-level :class:`~bearingtrade.Effect`
+is collected. A plug-in is only ever executed because the user named its file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import importlib.util
+import sys
+import traceback
+from pathlib import Path
+
+from .effects import BUILTIN_EFFECTS, Effect
+from .errors import PluginError
+
+
+def load_plugin_file(path: str | Path) -> list[Effect]:
+    """Execute one plug-in file and return the effects it declares (source = its path)."""
+    p = Path(path)
+    if not p.exists():
+        raise PluginError(f"{p}: plug-in file not found")
+    if p.is_dir():
+        raise PluginError(f"{p}: is a directory, not a plug-in file")
+    try:
+        text = p.read_text(encoding="utf-8-sig")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise PluginError(f"{p}: cannot read plug-in file: {exc}") from None
+    try:
+        code = compile(text, str(p), "exec")
+    except SyntaxError as exc:
+        raise PluginError(f"{p}:{exc.lineno}: syntax error in plug-in: {exc.msg}") from None
+    digest = hashlib.sha1(str(p.resolve()).encode()).hexdigest()[:10]
+    modname = f"bearingtrade_plugin_{p.stem}_{digest}"
+    spec = importlib.util.spec_from_loader(modname, loader=None)
+    module = importlib.util.module_from_spec(spec)
+    module.__file__ = str(p)
+    sys.modules[modname] = module
+    try:
+        exec(code, module.__dict__)
+    except PluginError as exc:
+        sys.modules.pop(modname, None)
+        raise PluginError(f"{p}: {exc}") from None
+    except ImportError as exc:
+        sys.modules.pop(modname, None)
+        raise PluginError(f"{p}: import error in plug-in: {exc}") from None
+    except Exception as exc:  # noqa: BLE001 - any failure of user code is the user's to fix
+        sys.modules.pop(modname, None)
+        line = traceback.extract_tb(exc.__traceback__)[-1].lineno
+        raise PluginError(f"{p}:{line}: plug-in raised {type(exc).__name__}: {exc}") from None
+    found = [v for v in vars(module).values() if isinstance(v, Effect)]
+    if not found:
+        raise PluginError(f"{p}: declares no effects (decorate a function with @bearingtrade.effect(...))")
+    return [dataclasses.replace(e, source=str(p)) for e in found]
+
+
+def build_registry(files: list[Path]) -> dict[str, Effect]:
+    """Built-in effects plus those of the named plug-in files; a name clash is an error."""
+    registry = dict(BUILTIN_EFFECTS)
+    seen: set[Path] = set()
+    for f in files:
+        rp = Path(f).resolve()
+        if rp in seen:
+            continue
+        seen.add(rp)
+        for eff in load_plugin_file(f):
+            if eff.name in BUILTIN_EFFECTS:
+                raise PluginError(f"{f}: effect {eff.name!r} clashes with the built-in effect of that name; rename it")
+            if eff.name in registry:
+                raise PluginError(f"{f}: effect {eff.name!r} is already defined in {registry[eff.name].source}")
+            registry[eff.name] = eff
+    return registry

@@ -1,0 +1,160 @@
+"""JSON-ready reports for the trade commands. The CLI renders these as tables or prints them as JSON.
+
+Nothing here imports typer or rich; every figure is SI with oz-in added at this edge.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+import numpy as np
+
+from . import friction, sweeps
+from .config import INPUT_SPEC, Joint, model_warnings
+from .errors import BearingtradeError
+from .friction import NM_PER_OZIN
+
+ANGLE_OBJECTIVE = ("nondimensional torque T/(n_b P r_b) with P = F_a/(Z sin beta), at fixed axial preload "
+                   "(paper Fig. 10). Dimensional torque at fixed preload falls monotonically with beta "
+                   "(the ball load falls as 1/sin beta), so it has no interior optimum.")
+
+
+def jsonable(obj: Any) -> Any:
+    """Arrays to lists, NaN/inf to null (JSON has no NaN)."""
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (np.bool_,)):
+        return bool(obj)
+    return obj
+
+
+def ozin(x):
+    return np.asarray(x) / NM_PER_OZIN
+
+
+def inputs_table(joint: Joint) -> list[dict[str, Any]]:
+    return [{"key": k, "value": joint.inputs[k], "unit": INPUT_SPEC[k][1],
+             "source": "default (Table 1)" if k in joint.defaulted else "config"} for k in INPUT_SPEC]
+
+
+def torque_report(joint: Joint) -> dict[str, Any]:
+    e = joint.evaluate()
+    c = e.contact
+    f = lambda x: float(np.asarray(x))  # noqa: E731
+    total = f(e.torque_Nm)
+    return {
+        "joint": joint.name, "config": joint.label, "kinematics": joint.kinematics,
+        "torque_Nm": total, "torque_ozin": total / NM_PER_OZIN,
+        "components_Nm": {k: f(v) for k, v in e.components_Nm.items()},
+        "components_share": {k: f(v) / total if total else None for k, v in e.components_Nm.items()},
+        "ball_load_N": f(c.ball_load_N), "n_balls": int(e.n_balls),
+        "semi_major_axis_m": f(c.semi_major_axis_m), "semi_minor_axis_inner_m": f(c.semi_minor_axis_inner_m),
+        "semi_minor_axis_outer_m": f(c.semi_minor_axis_outer_m), "outer_contact_radius_m": f(c.outer_contact_radius_m),
+        "epsilon": f(c.epsilon), "delta": f(c.delta), "spin_coefficient": f(c.spin_coefficient),
+        "conformity_coefficient": f(c.conformity_coefficient), "compression_parameter": f(c.compression_parameter),
+        "conformity_ratio": f(c.conformity_ratio), "nondimensional_torque": f(e.nondimensional_torque),
+        "effects": {s.name: dict(s.params) for s in joint.effects},
+        "effective_inputs": {k: f(e.inputs[k]) for k in ("axial_preload_N", "sliding_mu")},
+        "inputs": inputs_table(joint), "defaulted": sorted(joint.defaulted),
+        "warnings": model_warnings(joint, e),
+    }
+
+
+def _minimum_on_range(joint: Joint, betas: np.ndarray, nd_row: np.ndarray, preload: float) -> dict[str, Any]:
+    i = int(np.nanargmin(nd_row))
+    if 0 < i < betas.size - 1:
+        o = sweeps.optimum_angle(joint, preload, lo=betas[i - 1], hi=betas[i + 1], samples=3)
+        return {"contact_angle_deg": o.contact_angle_deg, "nondimensional_torque": o.nondimensional_torque,
+                "torque_Nm": o.torque_Nm, "interior": True}
+    _, t = sweeps.nondimensional_total(joint, betas[i], preload)
+    return {"contact_angle_deg": float(betas[i]), "nondimensional_torque": float(nd_row[i]),
+            "torque_Nm": float(t), "interior": False}
+
+
+def sweep_angle_report(joint: Joint, betas: np.ndarray, scales: Sequence[float]) -> dict[str, Any]:
+    s = sweeps.sweep_angle(joint, betas, scales)
+    curves = []
+    for k, scale in enumerate(s["preload_scale"]):
+        preload = float(s["axial_preload_N"][k])
+        curves.append({"preload_scale": float(scale), "axial_preload_N": preload,
+                       "nondimensional_torque": s["nondimensional_torque"][k],
+                       "torque_Nm": s["torque_Nm"][k], "torque_ozin": ozin(s["torque_Nm"][k]),
+                       "minimum": _minimum_on_range(joint, betas, s["nondimensional_torque"][k], preload)})
+    return {"joint": joint.name, "config": joint.label, "objective": ANGLE_OBJECTIVE,
+            "nominal_contact_angle_deg": joint.inputs["contact_angle_deg"],
+            "contact_angle_deg": betas, "curves": curves}
+
+
+def sweep_preload_report(joint: Joint, preloads: np.ndarray) -> dict[str, Any]:
+    s = sweeps.sweep_preload(joint, preloads)
+    t = s["torque_Nm"]
+    slope = (np.gradient(np.log(t), np.log(preloads)) if preloads.size > 1 and np.all(preloads > 0)
+             and np.all(np.diff(preloads) > 0) else np.full(preloads.shape, np.nan))
+    return {"joint": joint.name, "config": joint.label, "axial_preload_N": preloads, "torque_Nm": t,
+            "torque_ozin": ozin(t), "nondimensional_torque": s["nondimensional_torque"],
+            "components_Nm": s["components_Nm"], "log_slope": slope,
+            "nominal_axial_preload_N": joint.inputs["axial_preload_N"]}
+
+
+def optimize_report(joint: Joint, scales: Sequence[float]) -> dict[str, Any]:
+    nominal_beta = joint.inputs["contact_angle_deg"]
+    optima = []
+    for scale in scales:
+        preload = joint.inputs["axial_preload_N"] * scale
+        o = sweeps.optimum_angle(joint, preload)
+        nd_nom, t_nom = sweeps.nondimensional_total(joint, nominal_beta, preload)
+        optima.append({
+            "preload_scale": float(scale), "axial_preload_N": preload,
+            "contact_angle_deg": o.contact_angle_deg, "nondimensional_torque": o.nondimensional_torque,
+            "torque_Nm": o.torque_Nm, "interior": o.interior,
+            "nominal_contact_angle_deg": nominal_beta, "nominal_nondimensional_torque": float(nd_nom),
+            "nominal_torque_Nm": float(t_nom),
+            "angle_from_optimum_deg": nominal_beta - o.contact_angle_deg,
+            "nominal_above_optimum_pct": 100.0 * (float(nd_nom) / o.nondimensional_torque - 1.0),
+        })
+    first = optima[0]
+    return {"joint": joint.name, "config": joint.label, "objective": ANGLE_OBJECTIVE,
+            "contact_angle_deg": first["contact_angle_deg"], "nondimensional_torque": first["nondimensional_torque"],
+            "torque_Nm": first["torque_Nm"], "optima": optima}
+
+
+def breakaway_report(joint: Joint, measured_deg: Sequence[float] | None = None) -> dict[str, Any]:
+    e = joint.evaluate()
+    t = float(np.asarray(e.torque_Nm))
+    cap = float(friction.gravity_torque_capacity(joint.inputs["cg_radius_m"], joint.inputs["moving_mass_kg"]))
+    angle = float(np.rad2deg(friction.breakaway_angle(t, joint.inputs["cg_radius_m"], joint.inputs["moving_mass_kg"])))
+    out: dict[str, Any] = {
+        "joint": joint.name, "config": joint.label, "torque_Nm": t, "torque_ozin": t / NM_PER_OZIN,
+        "gravity_torque_capacity_Nm": cap, "predicted_angle_deg": angle if math.isfinite(angle) else None,
+        "breaks_away": bool(t <= cap), "gravity_m_s2": friction.STANDARD_GRAVITY,
+    }
+    if not out["breaks_away"]:
+        out["message"] = (f"the friction torque {t:.4g} N*m exceeds the largest gravity torque r_cg m_j g = "
+                          f"{cap:.4g} N*m: the joint never breaks away under gravity alone")
+    if measured_deg is not None and len(measured_deg):
+        a = np.asarray(measured_deg, dtype=float)
+        if np.any(~np.isfinite(a)) or np.any((a <= 0) | (a > 90)):
+            raise BearingtradeError("measured breakaway angles must lie in (0, 90] deg")
+        mean = float(a.mean())
+        tm = float(friction.breakaway_torque(np.deg2rad(mean), joint.inputs["cg_radius_m"],
+                                             joint.inputs["moving_mass_kg"]))
+        per = friction.breakaway_torque(np.deg2rad(a), joint.inputs["cg_radius_m"], joint.inputs["moving_mass_kg"])
+        out.update({
+            "measured_angles_deg": {"n": int(a.size), "mean": mean, "std": float(a.std(ddof=1)) if a.size > 1 else None,
+                                    "min": float(a.min()), "max": float(a.max())},
+            "measured_torque_Nm": tm, "measured_torque_ozin": tm / NM_PER_OZIN,
+            "measured_torque_per_trial_mean_Nm": float(per.mean()),
+            "error_pct": 100.0 * (t - tm) / tm,
+            "angle_error_deg": (angle - mean) if math.isfinite(angle) else None,
+        })
+    return out
