@@ -15,6 +15,7 @@ import traceback
 from pathlib import Path
 from typing import Annotated, Any, Callable, Optional
 
+import numpy as np
 import typer
 
 from .errors import BearingtradeError
@@ -147,10 +148,11 @@ def sig(x: float, n: int = 4) -> str:
 
 
 def table(title: str, *columns: str):
+    from rich.markup import escape
     from rich.table import Table
-    t = Table(title=title, title_justify="left", title_style="bold")
+    t = Table(title=escape(title), title_justify="left", title_style="bold")
     for c in columns:
-        t.add_column(c, justify="left" if c in ("quantity", "input", "effect", "parameter", "column", "source",
+        t.add_column(escape(c), justify="left" if c in ("quantity", "input", "effect", "parameter", "column", "source",
                                                    "key", "kind", "needs", "unit", "formula", "metric") else "right")
     return t
 
@@ -429,6 +431,255 @@ def torque_map(config: ConfigArg = None,
     for p, what in ((png, "plot"), (csv, "CSV")):
         if p:
             con.print(f"wrote {what} {p}")
+
+
+# ----------------------------------------------------------------------------- measurements
+
+ErrorModelOpt = Annotated[str, typer.Option("--error-model", help="auto (sigma column if given, else relative), "
+                                            "sigma, relative (noise proportional to torque) or absolute.")]
+DataArg = Annotated[Path, typer.Argument(help="Measurement CSV (torque_Nm, torque_ozin or breakaway_deg, plus "
+                                         "input and condition columns).", show_default=False)]
+ConfigReq = Annotated[Path, typer.Argument(help="Joint TOML file.", show_default=False)]
+
+
+def _problem(config, data, plugin, error_model):
+    from .analysis import ERROR_MODELS, Problem
+    from .measurements import read_measurements
+    if error_model not in ERROR_MODELS:
+        raise typer.BadParameter(f"{error_model!r}: choose one of {', '.join(ERROR_MODELS)}", param_hint="--error-model")
+    joint = load(config, plugin)
+    d = read_measurements(data, joint)
+    for n in d.notes:
+        warn(f"{data}: {n}")
+    return Problem(joint, d, error_model)
+
+
+@app.command()
+@guarded
+def effects(plugin: PluginOpt = None, json_out: JsonOpt = False,
+            config: Annotated[Optional[Path], typer.Option("--config", help="Also list the plug-ins this joint "
+                                                           "TOML names.")] = None) -> None:
+    """List every effect (built-in and plug-in): physics, formula, parameters with units, needed conditions."""
+    from .plugins import build_registry
+    registry = load(config, plugin).registry if config else build_registry(list(plugin or []))
+    docs = [e.describe() for e in registry.values()]
+    if json_out:
+        return emit_json({"effects": docs, "conditions": {k: {"unit": c.unit, "doc": c.doc, "neutral": c.neutral}
+                                                          for k, c in __import__("bearingtrade").CONDITIONS.items()}})
+    con = _stdout()
+    t = table("Effects (switch on with [effects.NAME] in the joint TOML; fit with `fit --with NAME`)",
+              "effect", "kind", "formula", "parameter", "needs")
+    for d in docs:
+        params = "\n".join(f"{k} [{p['unit']}] default {p['default']:g}, bounds [{p['bounds'][0]:g}, {p['bounds'][1]:g}]"
+                           + ("" if p["fitted"] else " (setting)") for k, p in d["params"].items())
+        t.add_row(f"{d['name']}\n[dim]{d['source']}[/dim]", d["kind"], d["formula"], params, ", ".join(d["needs"]) or "-")
+    con.print(t)
+    for d in docs:
+        cite = f" [dim]({d['citation']})[/dim]" if d["citation"] else ""
+        con.print(f"[bold]{d['name']}[/bold]: {d['physics']}{cite}")
+
+
+def _print_trends(con, trends):
+    t = table("Residual against each column (Kruskal-Wallis over groups: catches non-monotonic trends)",
+              "column", "unit", "varies", "Spearman rho", "p", "p (Bonferroni)")
+    for tr in trends:
+        p = tr["p_adjusted"]
+        mark = "[bold red]" if p is not None and p < 1e-3 else ""
+        end = "[/bold red]" if mark else ""
+        t.add_row(tr["column"], tr["unit"], "yes" if tr["varies"] else "no", sig(tr["spearman_rho"], 2),
+                  sig(tr["p_value"], 2), f"{mark}{sig(p, 2)}{end}")
+    con.print(t)
+
+
+@app.command()
+@guarded
+def compare(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: PngOpt = None,
+            plugin: PluginOpt = None, error_model: ErrorModelOpt = "auto") -> None:
+    """Compare the model with measurements: errors, worst rows, parameter-uncertainty band, residual trends."""
+    from .analysis import compare as run_compare
+    prob = _problem(config, data, plugin, error_model)
+    png = prepare_output(png, config, data)
+    r = run_compare(prob)
+    if png:
+        from .plots import plot_compare
+        plot_compare(r, png)
+    if json_out:
+        return emit_json(r)
+    con = _stdout()
+    m = r["metrics"]
+    t = table(f"{r['joint']} vs {r['data']}  (error model: {r['error_model']}; error = predicted - measured)",
+              "metric", "value")
+    t.add_row("rows n", str(m["n"]))
+    t.add_row("RMSE", f"{m['rmse_Nm']:.4g} N*m  ({m['rms_pct']:.2f} % rms)")
+    t.add_row("MAE", f"{m['mae_Nm']:.4g} N*m")
+    t.add_row("bias", f"{m['bias_Nm']:+.4g} N*m  ({m['bias_pct']:+.2f} %)")
+    t.add_row("MAPE", f"{m['mape_pct']:.2f} %")
+    if r["effects"]:
+        t.add_row("effects in the model", ", ".join(r["effects"]))
+    con.print(t)
+    w = table("Worst rows", "line", "measured [N*m]", "predicted [N*m]", "error [N*m]", "error [%]")
+    for row in r["worst_rows"]:
+        w.add_row(str(row["line"]), f"{row['measured_Nm']:.4e}", f"{row['predicted_Nm']:.4e}", f"{row['error_Nm']:+.3e}",
+                  f"{row['error_pct']:+.2f}" if row["error_pct"] is not None else "-")
+    con.print(w)
+    if r["band_Nm"]:
+        b = r["band_Nm"]
+        u = table("Torque band from [uncertainty] (ratio to the nominal prediction)", "parameter", "uncertainty",
+                  "low", "high")
+        for k, v in b["parameters"].items():
+            u.add_row(k, v["uncertainty"], f"{v['low_ratio']:.3f}", f"{v['high_ratio']:.3f}")
+        u.add_row("all, worst case", "", f"{b['low_ratio']:.3f}", f"{b['high_ratio']:.3f}")
+        u.add_row("all, root-sum-square", "", f"{b['rss_low_ratio']:.3f}", f"{b['rss_high_ratio']:.3f}")
+        con.print(u)
+        con.print(r["uncertainty_verdict"])
+    else:
+        con.print("[dim]no [uncertainty] section in the config: no parameter-uncertainty band[/dim]")
+    if r["trends"]:
+        _print_trends(con, r["trends"])
+    if png:
+        con.print(f"wrote plot {png}")
+
+
+def _param_text(values: dict, errors: dict) -> str:
+    parts = []
+    for k, v in values.items():
+        se = errors.get(k)
+        parts.append(f"{k} = {v:.4g} +/- {se:.2g}" if se is not None else f"{k} = {v:.4g} (+/- undetermined)")
+    return "; ".join(parts)
+
+
+@app.command()
+@guarded
+def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: PngOpt = None,
+             plugin: PluginOpt = None, error_model: ErrorModelOpt = "auto") -> None:
+    """Fit every candidate effect the data allow, rank them by BIC, and say which effect is most likely missing."""
+    from .analysis import diagnose as run_diagnose
+    prob = _problem(config, data, plugin, error_model)
+    png = prepare_output(png, config, data)
+    r = run_diagnose(prob)
+    r.pop("_results"), r.pop("_null")
+    if png:
+        from .plots import plot_diagnose
+        plot_diagnose(r, png)
+    if json_out:
+        return emit_json(r)
+    con = _stdout()
+    con.print(f"[bold]{r['joint']}[/bold] vs {r['data']}: n = {r['n']}, error model {r['error_model']}, "
+              f"RMSE without a new effect {r['baseline_rmse_Nm']:.4g} N*m"
+              + (f"; already in the model: {', '.join(r['existing_effects'])} (refitted with each candidate)"
+                 if r["existing_effects"] else ""))
+    t = table("Candidates, best first (evidence: BIC)", "effect", "fitted parameters +/- standard error",
+              "RMSE [N*m]", "explained", "delta BIC", "BIC vs none")
+    for c in r["candidates"]:
+        t.add_row(c["effect"], _param_text(c["params"], c["stderr"]), f"{c['rmse_Nm']:.4g}",
+                  f"{100 * c['explained_share']:.0f} %", f"{c['delta_bic']:.1f}", f"{c['bic_vs_none']:+.1f}")
+    con.print(t)
+    for s in r["skipped"]:
+        con.print(f"[dim]not a candidate: {s['effect']} ({s['reason']})[/dim]")
+    v = r["verdict"]
+    color = {"high": "green", "moderate": "yellow", "low": "yellow"}.get(v["confidence"], "cyan")
+    from rich.markup import escape
+    con.print(f"[bold {color}]verdict ({v['confidence']} confidence):[/bold {color}] {escape(v['message'])}")
+    if png:
+        con.print(f"wrote plot {png}")
+
+
+@app.command()
+@guarded
+def fit(config: ConfigReq, data: DataArg,
+        with_: Annotated[Optional[list[str]], typer.Option("--with", help="Effect to fit (repeatable).")] = None,
+        free: Annotated[Optional[list[str]], typer.Option("--free", help="Config input to fit, e.g. sliding_mu "
+                                                          "(repeatable).")] = None,
+        write: Annotated[Optional[Path], typer.Option("--write", help="Write the joint with the fitted effects to "
+                                                      "this TOML.")] = None,
+        force: Annotated[bool, typer.Option("--force", help="Allow --write onto the input file.")] = False,
+        json_out: JsonOpt = False, png: PngOpt = None, plugin: PluginOpt = None,
+        error_model: ErrorModelOpt = "auto") -> None:
+    """Fit effects and/or config inputs to measurements (bounded least squares) and show the error fall."""
+    from .analysis import fit as run_fit
+    from .analysis import free_input_candidates, metrics
+    from .effects import EffectSetting
+    if not with_ and not free:
+        raise typer.BadParameter("name at least one --with EFFECT or --free INPUT", param_hint="--with/--free")
+    prob = _problem(config, data, plugin, error_model)
+    joint = prob.joint
+    write = prepare_output(write, config, data, force=force)
+    png = prepare_output(png, config, data)
+    existing = {s.name: s for s in joint.effects}
+    targets = []
+    for name in with_ or []:
+        if name not in joint.registry:
+            from .config import _suggest
+            raise typer.BadParameter(f"unknown effect {name!r}{_suggest(name, joint.registry)}", param_hint="--with")
+        targets.append(existing.get(name) or joint.registry[name])
+    targets += free_input_candidates(prob, free or [])
+    names = [t.name for t in targets]
+    if len(set(names)) != len(names):
+        raise typer.BadParameter("an effect or input is named twice", param_hint="--with/--free")
+    fixed = [s for s in joint.effects if s.name not in names]
+    before = prob.predict(joint.effects).torque_Nm
+    res = run_fit(prob, targets, fixed)
+    if res.unidentifiable:
+        from .errors import FitError
+        raise FitError(f"the data cannot determine {', '.join(res.unidentifiable)} ({res.message}); "
+                       f"add measurements that vary what it depends on, or fit fewer parameters")
+    if not res.success:
+        from .errors import FitError
+        raise FitError(f"the fit did not converge: {res.message}")
+    mb, ma = metrics(prob.y, before), metrics(prob.y, res.predicted)
+    params, errs = res.params(), res.errors()
+    labels = [f"{e}.{p}" for e, p in res.fitted]
+    corr = {} if res.correlation is None else {
+        f"{labels[i]} ~ {labels[j]}": float(res.correlation[i, j]) for i in range(len(labels))
+        for j in range(i + 1, len(labels)) if np.isfinite(res.correlation[i, j])}
+    out = {"joint": joint.name, "config": joint.label, "data": str(data), "error_model": prob.error_model,
+           "with": names, "params": params, "stderr": errs, "correlations": corr,
+           "rmse_before_Nm": mb["rmse_Nm"], "rmse_after_Nm": ma["rmse_Nm"], "metrics_before": mb, "metrics_after": ma,
+           "bic_before": prob.bic(prob.rss(np.asarray(before)), 0), "bic_after": res.bic, "message": res.message}
+    if write:
+        from .config import write_joint
+        new_inputs = {k: v[k] for k, v in params.items() if k in joint.inputs and list(v) == [k]}
+        fitted_effects = {s.name: s for s in res.settings if s.name not in new_inputs}
+        order = [s.name for s in joint.effects] + [n for n in names if n not in existing and n not in new_inputs]
+        newj = joint.with_inputs(**new_inputs)
+        newj.effects = [fitted_effects[n] for n in order if n in fitted_effects]
+        write_joint(newj, write)
+        out["written"] = str(write)
+    if png:
+        from .plots import plot_fit
+        from .analysis import column_unit
+        cols = prob.data.columns()
+        varying = [c for c, v in cols.items() if np.unique(v).size > 1]
+        xcol = varying[0] if varying else None
+        rss_after = prob.rss(res.predicted)
+        plot_fit({**out, "columns": cols, "x_column": xcol, "x_unit": column_unit(xcol) if xcol else "",
+                  "measured_Nm": prob.y, "predicted_before_Nm": before, "predicted_after_Nm": res.predicted,
+                  "sigma_Nm": np.broadcast_to(prob.noise_sigma(rss_after, res.k), (prob.n,))}, png)
+    if json_out:
+        return emit_json(out)
+    con = _stdout()
+    t = table(f"Fit of {', '.join(names)} to {data} (error model {prob.error_model})", "parameter", "value",
+              "+/- standard error", "unit")
+    for (e, p), v in zip(res.fitted, res.values):
+        prm = (joint.registry[e].params[p] if e in joint.registry else None)
+        unit = prm.unit if prm else __import__("bearingtrade.analysis", fromlist=["x"]).column_unit(p)
+        se = errs[e][p]
+        t.add_row(f"{e}.{p}" if e != p else p, f"{v:.5g}", f"{se:.3g}" if se is not None else "undetermined", unit)
+    con.print(t)
+    if corr:
+        c = table("Parameter correlations", "parameter", "correlation")
+        for k, v in corr.items():
+            c.add_row(k, f"{v:+.3f}")
+        con.print(c)
+    e = table("Error before and after", "metric", "before", "after")
+    e.add_row("RMSE [N*m]", f"{mb['rmse_Nm']:.4g}", f"{ma['rmse_Nm']:.4g}")
+    e.add_row("bias [%]", f"{mb['bias_pct']:+.2f}", f"{ma['bias_pct']:+.2f}")
+    e.add_row("MAPE [%]", f"{mb['mape_pct']:.2f}", f"{ma['mape_pct']:.2f}")
+    e.add_row("BIC", f"{out['bic_before']:.1f}", f"{out['bic_after']:.1f}")
+    con.print(e)
+    for p_, what in ((write, "joint"), (png, "plot")):
+        if p_:
+            con.print(f"wrote {what} {p_}")
 
 
 def main() -> None:
