@@ -290,7 +290,7 @@ class FitResult:
 def free_input_candidates(problem: Problem, keys: Sequence[str] | None = None) -> list[Effect]:
     """Config inputs as fit candidates (``sliding_mu``, ``hysteresis_loss_factor`` by default)."""
     out = []
-    for key in keys or ("sliding_mu", "hysteresis_loss_factor"):
+    for key in (("sliding_mu", "hysteresis_loss_factor") if keys is None else keys):
         if key not in FREE_INPUTS:
             raise FitError(f"cannot free {key!r}; free one of {', '.join(FREE_INPUTS)}")
         if key in problem.data.overrides:

@@ -593,9 +593,15 @@ def fit(config: ConfigReq, data: DataArg,
         write: Annotated[Optional[Path], typer.Option("--write", help="Write the joint with the fitted effects to "
                                                       "this TOML.")] = None,
         force: Annotated[bool, typer.Option("--force", help="Allow --write onto the input file.")] = False,
+        hold_existing: Annotated[bool, typer.Option("--hold-existing", help="Keep the effects already in the "
+                                                    "TOML at their values (default: refit them too).")] = False,
         json_out: JsonOpt = False, png: PngOpt = None, plugin: PluginOpt = None,
         error_model: ErrorModelOpt = "auto") -> None:
-    """Fit effects and/or config inputs to measurements (bounded least squares) and show the error fall."""
+    """Fit effects and/or config inputs to measurements (bounded least squares) and show the error fall.
+
+    Effects already in the TOML are refitted together with the new ones (as diagnose does),
+    unless --hold-existing.
+    """
     from .analysis import fit as run_fit
     from .analysis import free_input_candidates, metrics
     from .effects import EffectSetting
@@ -613,6 +619,9 @@ def fit(config: ConfigReq, data: DataArg,
             raise typer.BadParameter(f"unknown effect {name!r}{_suggest(name, joint.registry)}", param_hint="--with")
         targets.append(existing.get(name) or joint.registry[name])
     targets += free_input_candidates(prob, free or [])
+    if not hold_existing:
+        named = {t.name for t in targets}
+        targets = [s for s in joint.effects if s.effect.fitted_params and s.name not in named] + targets
     names = [t.name for t in targets]
     if len(set(names)) != len(names):
         raise typer.BadParameter("an effect or input is named twice", param_hint="--with/--free")

@@ -1,0 +1,54 @@
+"""Synthetic measurement sets: the model plus planted effects plus seeded noise.
+
+Used by the tests (planted, hidden effects the diagnosis must find) and to make
+the shipped example data. Every file it writes says it is synthetic.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from .config import Joint
+from .effects import EffectSetting
+from .model import INPUT_KEYS, evaluate
+from .outputs import write_text
+
+
+def planted(joint: Joint, name: str, **params: float) -> EffectSetting:
+    eff = joint.registry[name]
+    return EffectSetting(eff, dict(eff.defaults(), **params))
+
+
+def simulate(joint: Joint, design: Mapping[str, Sequence[float]], effects: Sequence[EffectSetting] = (),
+             relative_noise: float = 0.02, absolute_noise_Nm: float = 0.0, seed: int = 0,
+             extra_torque_Nm: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Columns of a synthetic data set: the design columns plus ``torque_Nm``.
+
+    ``design`` maps input keys and condition names to equal-length arrays. Noise is
+    Gaussian, relative (of the true torque) plus absolute. ``extra_torque_Nm`` adds
+    an arbitrary torque (an effect outside the library).
+    """
+    cols = {k: np.asarray(v, dtype=float) for k, v in design.items()}
+    n = len(next(iter(cols.values())))
+    inputs = {k: np.broadcast_to(cols.get(k, joint.inputs[k]), (n,)) for k in INPUT_KEYS}
+    conds = {k: v for k, v in cols.items() if k not in INPUT_KEYS}
+    true = np.asarray(evaluate(inputs, kinematics=joint.kinematics, effects=list(effects),
+                               conditions=conds).torque_Nm, dtype=float)
+    if extra_torque_Nm is not None:
+        true = true + extra_torque_Nm
+    rng = np.random.default_rng(seed)
+    noisy = true * (1 + relative_noise * rng.standard_normal(n)) + absolute_noise_Nm * rng.standard_normal(n)
+    return {**cols, "torque_Nm": np.abs(noisy)}
+
+
+def write_dataset(path: str | Path, columns: Mapping[str, np.ndarray], comment: str) -> Path:
+    names = list(columns)
+    lines = [f"# SYNTHETIC DATA: {line}" for line in comment.splitlines()]
+    lines.append(",".join(names))
+    n = len(columns[names[0]])
+    for i in range(n):
+        lines.append(",".join(f"{float(columns[c][i]):.8g}" for c in names))
+    return write_text(path, "\n".join(lines) + "\n")
