@@ -527,6 +527,7 @@ def _verdict(problem, null, results, cands, base_trends, columns) -> dict[str, A
                 "message": f"The leading candidates cannot be told apart with these data: {', '.join(names)} "
                            f"(delta BIC < {EVIDENCE_STRONG:g}). Each explains the residual about equally well."
                            + where + (" Also: " + "; ".join(hints) + "." if hints else "")
+                           + (f" Afterwards {trend_text(post_top)}." if post_structured else "")
                            + (f" Only {problem.n} measurement(s): every candidate with as many parameters fits "
                               f"exactly, so this is weak evidence." if few else "")}
     second = cands[1]["delta_bic"] if len(cands) > 1 else math.inf
