@@ -26,6 +26,9 @@ app = typer.Typer(
     help="Friction of preloaded angular-contact ball-bearing joints (Todd/Johnson model, Table 1 hinge by default).",
 )
 
+# typer >= 0.20 vendors click (typer._click); older releases use click itself. Usage errors pass through
+# to typer, which prints them and exits 2.
+_USAGE_ERRORS = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
 _STATE = {"debug": bool(os.environ.get("BEARINGTRADE_DEBUG"))}
 MAX_STEPS = 100_000
 MAX_MAP_POINTS = 20_000_000
@@ -70,7 +73,7 @@ def guarded(func: Callable) -> Callable:
     def wrapper(*args, **kwargs):
         try:
             return func(*args, **kwargs)
-        except (typer.Exit, typer.Abort, SystemExit):
+        except (typer.Exit, typer.Abort, SystemExit, _USAGE_ERRORS):
             raise
         except BearingtradeError as exc:
             if _STATE["debug"]:
@@ -224,6 +227,8 @@ def sweep_angle(config: ConfigArg = None,
     joint = load(config, plugin)
     png, csv = prepare_output(png, config), prepare_output(csv, config)
     r = sweep_angle_report(joint, betas, scales)
+    from .sweeps import domain_warnings
+    show_warnings(domain_warnings(joint, betas, [c["axial_preload_N"] for c in r["curves"]]))
     if csv:
         from .outputs import write_csv
         rows = [(c["preload_scale"], c["axial_preload_N"], float(b), float(n), float(t), float(t) / 7.0615518e-3)
@@ -270,6 +275,8 @@ def sweep_preload(config: ConfigArg = None,
     joint = load(config, plugin)
     png, csv = prepare_output(png, config), prepare_output(csv, config)
     r = sweep_preload_report(joint, preloads)
+    from .sweeps import domain_warnings
+    show_warnings(domain_warnings(joint, [joint.inputs["contact_angle_deg"]], preloads))
     if csv:
         from .outputs import write_csv
         comps = list(r["components_Nm"])
@@ -400,6 +407,9 @@ def torque_map(config: ConfigArg = None,
     joint = load(config, plugin)
     png, csv = prepare_output(png, config), prepare_output(csv, config)
     m = sweeps.torque_map(joint, betas, loads)
+    # assumption check on a 60 x 60 subgrid spanning the same ranges (corners included)
+    show_warnings(sweeps.domain_warnings(joint, np.linspace(betas[0], betas[-1], min(60, betas.size)),
+                                         np.linspace(loads[0], loads[-1], min(60, loads.size))))
     r = {"joint": joint.name, "config": joint.label, "nominal_contact_angle_deg": joint.inputs["contact_angle_deg"],
          "nominal_axial_preload_N": joint.inputs["axial_preload_N"], **m,
          "objective": "ridge = argmin over beta of T/(n_b P r_b) at each preload"}

@@ -132,3 +132,12 @@ def ridge_line(betas: np.ndarray, values: np.ndarray) -> np.ndarray:
         vertex = np.where(a > 0, -b / (2 * a), x1)
     out[r] = np.clip(vertex, x0, x2)
     return out
+
+
+def domain_warnings(joint: Joint, betas_deg, preloads_N) -> list[str]:
+    """Model-assumption warnings over a (beta x preload) grid (see :func:`config.model_warnings`)."""
+    from .config import model_warnings
+    b = np.asarray(betas_deg, dtype=float).reshape(-1)
+    f = np.asarray(preloads_N, dtype=float).reshape(-1)
+    e = _eval(joint, contact_angle_deg=b[:, None], axial_preload_N=f[None, :])
+    return model_warnings(joint, e)

@@ -1,0 +1,189 @@
+"""Table-driven corpus of bad inputs: every one must give a clean message and exit code,
+name the offending file/key/row/column, print no traceback, and create or change no output file."""
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from bearingtrade.cli import app
+
+ROOT = Path(__file__).parents[1]
+HINGE = str(ROOT / "configs" / "hinge.toml")
+runner = CliRunner()
+
+GOOD_CSV = "axial_preload_N,torque_Nm\n50,0.0012\n110,0.0038\n"
+
+
+# (id, files {name: text or bytes}, command args using {dir}, exit code, substrings expected in stderr)
+TOML_CASES = [
+    ("syntax", {"j.toml": "[load\naxial_preload_N = 1\n"}, 2, ["j.toml", "line 1"]),
+    ("string-for-number", {"j.toml": '[friction]\nsliding_mu = "high"\n'}, 2, ["sliding_mu", "number"]),
+    ("bool-for-number", {"j.toml": "[bearing]\nbearings = true\n"}, 2, ["bearings", "number"]),
+    ("unknown-key", {"j.toml": "[friction]\nsliding_muu = 0.3\n"}, 2, ["sliding_muu", "sliding_mu"]),
+    ("unknown-section", {"j.toml": "[frictoin]\nsliding_mu = 0.3\n"}, 2, ["frictoin", "friction"]),
+    ("key-in-wrong-section", {"j.toml": "[load]\nsliding_mu = 0.3\n"}, 2, ["sliding_mu", "[friction]"]),
+    ("groove-le-ball", {"j.toml": "[bearing]\ngroove_radius_m = 7.0e-4\n"}, 2, ["groove_radius_m", "conformity"]),
+    ("angle-zero", {"j.toml": "[bearing]\ncontact_angle_deg = 0.0\n"}, 2, ["contact_angle_deg", "(0, 90)"]),
+    ("angle-95", {"j.toml": "[bearing]\ncontact_angle_deg = 95.0\n"}, 2, ["contact_angle_deg", "95"]),
+    ("negative-radius", {"j.toml": "[bearing]\nball_radius_m = -1e-3\n"}, 2, ["ball_radius_m", "> 0"]),
+    ("zero-modulus", {"j.toml": "[material]\nyoungs_modulus_Pa = 0\n"}, 2, ["youngs_modulus_Pa", "> 0"]),
+    ("negative-preload", {"j.toml": "[load]\naxial_preload_N = -5.0\n"}, 2, ["axial_preload_N", "> 0"]),
+    ("zero-mass", {"j.toml": "[joint]\nmoving_mass_kg = 0.0\n"}, 2, ["moving_mass_kg"]),
+    ("zero-count", {"j.toml": "[bearing]\nbearings = 0\n"}, 2, ["bearings"]),
+    ("poisson-high", {"j.toml": "[material]\npoisson_ratio = 0.5\n"}, 2, ["poisson_ratio", "(-1, 0.5)"]),
+    ("poisson-low", {"j.toml": "[material]\npoisson_ratio = -1.2\n"}, 2, ["poisson_ratio"]),
+    ("mu-negative", {"j.toml": "[friction]\nsliding_mu = -0.1\n"}, 2, ["sliding_mu", ">= 0"]),
+    ("alpha-negative", {"j.toml": "[material]\nhysteresis_loss_factor = -1e-4\n"}, 2, ["hysteresis_loss_factor"]),
+    ("non-integer-balls", {"j.toml": "[bearing]\nballs_per_bearing = 24.5\n"}, 2, ["balls_per_bearing", "whole number"]),
+    ("nan", {"j.toml": "[load]\naxial_preload_N = nan\n"}, 2, ["axial_preload_N", "finite"]),
+    ("inf", {"j.toml": "[bearing]\ninner_race_radius_m = inf\n"}, 2, ["inner_race_radius_m", "finite"]),
+    ("unknown-effect", {"j.toml": "[effects.seel_drag]\ntorque_Nm = 1e-4\n"}, 2, ["seel_drag", "seal_drag"]),
+    ("unknown-effect-param", {"j.toml": "[effects.seal_drag]\ntorque = 1e-4\n"}, 2, ["torque", "torque_Nm"]),
+    ("effect-param-out-of-bounds", {"j.toml": "[effects.seal_drag]\ntorque_Nm = -1e-4\n"}, 2, ["torque_Nm", "bounds"]),
+    ("bad-model-option", {"j.toml": '[model]\nkinematics = "bogus"\n'}, 2, ["kinematics", "cage"]),
+    ("bad-uncertainty", {"j.toml": '[uncertainty]\nsliding_mu = "ten%"\n'}, 2, ["sliding_mu", "percentage"]),
+    ("not-utf8", {"j.toml": b"\xff\xfe[load]\n"}, 2, ["j.toml", "UTF-8"]),
+    ("section-not-table", {"j.toml": "load = 3\n"}, 2, ["[load]", "section"]),
+]
+TOML_CASES = [(i, f, ["sweep-preload", "{dir}/j.toml", "--values", "110", "--png", "{dir}/out.png",
+                      "--csv", "{dir}/out.csv"], c, m) for i, f, c, m in TOML_CASES]
+TOML_CASES += [
+    ("missing-file", {}, ["sweep-preload", "{dir}/nope.toml", "--png", "{dir}/out.png"], 2, ["nope.toml", "not found"]),
+    ("directory", {"sub/x.txt": "x"}, ["sweep-preload", "{dir}/sub", "--png", "{dir}/out.png"], 2, ["sub", "directory"]),
+]
+
+CSV_CASES = [
+    ("empty", "", ["empty"]),
+    ("header-only", "axial_preload_N,torque_Nm\n", ["header only"]),
+    ("no-measured-column", "axial_preload_N,speed_deg_s\n50,1\n", ["no measured column", "torque_Nm"]),
+    ("measured-disagree", "torque_Nm,torque_ozin\n0.0038,0.5417\n0.0038,0.9\n", ["line 3", "disagree"]),
+    ("non-numeric", "axial_preload_N,torque_Nm\n50,0.0012\n110,abc\n", ["line 3", "torque_Nm", "abc"]),
+    ("blank-cell", "axial_preload_N,torque_Nm\n50,\n110,0.0038\n", ["line 2", "torque_Nm", "blank"]),
+    ("nan-cell", "axial_preload_N,torque_Nm\nnan,0.0012\n", ["line 2", "axial_preload_N", "finite"]),
+    ("duplicate-columns", "torque_Nm,axial_preload_N,torque_Nm\n1,2,3\n", ["duplicate", "torque_Nm"]),
+    ("negative-torque", "axial_preload_N,torque_Nm\n50,-0.001\n", ["line 2", "torque_Nm", "negative"]),
+    ("negative-preload", "axial_preload_N,torque_Nm\n-50,0.001\n", ["line 2", "axial_preload_N", "> 0"]),
+    ("breakaway-out-of-range", "breakaway_deg\n54.2\n95\n", ["line 3", "breakaway_deg", "(0, 90]"]),
+    ("ragged-row", "axial_preload_N,torque_Nm\n50,0.001,7\n", ["line 2", "3 cells"]),
+    ("negative-sigma", "torque_Nm,torque_sigma_Nm\n0.001,-1e-5\n", ["line 2", "torque_sigma_Nm"]),
+    ("bad-override", "contact_angle_deg,torque_Nm\n120,0.001\n", ["line 2", "contact_angle_deg"]),
+]
+CSV_CASES = [(i, {"d.csv": t}, ["compare", HINGE, "{dir}/d.csv", "--png", "{dir}/out.png"], 2, m + ["d.csv"])
+             for i, t, m in CSV_CASES]
+CSV_CASES += [("missing-csv", {}, ["compare", HINGE, "{dir}/none.csv", "--png", "{dir}/out.png"], 2, ["none.csv"])]
+
+
+def plug(body, effect_name="p_drag"):
+    return {"p.py": "import numpy as np\nfrom bearingtrade import effect, Param\n" + body,
+            "j.toml": f'[plugins]\nfiles = ["p.py"]\n[effects.{effect_name}]\n'}
+
+
+GOOD_DECL = ("@effect(kind='torque', physics='x', formula='T = c', nonnegative=True,\n"
+             "        params={{'c_Nm': Param(1e-4, 'N*m', (-1, 1), 1e-4)}})\n"
+             "def p_drag(ctx, c_Nm):\n    return {ret}\n")
+PLUGIN_CASES = [
+    ("plugin-missing", {"j.toml": '[plugins]\nfiles = ["gone.py"]\n'}, ["gone.py", "not found"]),
+    ("plugin-syntax", plug("def broken(:\n"), ["p.py", "syntax"]),
+    ("plugin-import", plug("import not_a_module_xyz\n"), ["p.py", "not_a_module_xyz"]),
+    ("plugin-no-params", plug("@effect(kind='torque', physics='x', formula='x', params={})\n"
+                              "def p_drag(ctx):\n    return 0.0\n"), ["p_drag", "no parameters"]),
+    ("plugin-bad-kind", plug("@effect(kind='sideways', physics='x', formula='x', params={'a': Param(0, '-')})\n"
+                             "def p_drag(ctx, a):\n    return 0.0\n"), ["p_drag", "kind"]),
+    ("plugin-param-not-accepted", plug("@effect(kind='torque', physics='x', formula='x', params={'a': Param(0, '-')})\n"
+                                       "def p_drag(ctx):\n    return 0.0\n"), ["p_drag", "does not accept"]),
+    ("plugin-clash", plug("@effect(kind='torque', physics='x', formula='x', params={'a': Param(0, '-')})\n"
+                          "def seal_drag(ctx, a):\n    return 0.0\n", "seal_drag"), ["seal_drag", "clashes"]),
+    ("plugin-no-effects", plug("X = 1\n"), ["p.py", "declares no effects"]),
+    ("plugin-raises", plug("raise RuntimeError('boom')\n"), ["p.py", "boom"]),
+    ("plugin-wrong-shape", plug(GOOD_DECL.format(ret="np.ones(7) * c_Nm")), ["p_drag", "shape"]),
+    ("plugin-nan", plug(GOOD_DECL.format(ret="np.nan * c_Nm")), ["p_drag", "NaN"]),
+    ("plugin-negative-drag", plug(GOOD_DECL.format(ret="-abs(c_Nm)")), ["p_drag", "negative"]),
+    ("plugin-not-numbers", plug(GOOD_DECL.format(ret="'abc'")), ["p_drag", "not numbers"]),
+]
+PLUGIN_CASES = [(i, f, ["sweep-preload", "{dir}/j.toml", "--values", "50,110", "--png", "{dir}/out.png"], 2, m)
+                for i, f, m in PLUGIN_CASES]
+
+OPTION_CASES = [
+    ("reversed-range", ["sweep-angle", HINGE, "--from", "40", "--to", "10", "--png", "{dir}/out.png"], ["reversed"]),
+    ("empty-range", ["sweep-preload", HINGE, "--from", "50", "--to", "50", "--csv", "{dir}/out.csv"], ["--from"]),
+    ("steps-1", ["sweep-angle", HINGE, "--steps", "1", "--png", "{dir}/out.png"], ["--steps", "at least 2"]),
+    ("steps-0", ["sweep-preload", HINGE, "--steps", "0", "--png", "{dir}/out.png"], ["--steps"]),
+    ("steps-absurd", ["sweep-angle", HINGE, "--steps", "100000000", "--png", "{dir}/out.png"], ["cap"]),
+    ("map-bad-range", ["map", HINGE, "--beta", "5-45", "--png", "{dir}/out.png"], ["FROM:TO:N"]),
+    ("map-too-big", ["map", HINGE, "--beta", "1:89:90000", "--preload", "1:100:90000", "--png", "{dir}/out.png"],
+     ["cap"]),
+    ("bad-scale-list", ["sweep-angle", HINGE, "--preload-scale", "a,b", "--png", "{dir}/out.png"], ["--preload-scale"]),
+    ("negative-scale", ["optimize-beta", HINGE, "--preload-scale", "-1"], ["--preload-scale"]),
+    ("unknown-with", ["fit", HINGE, "{dir}/d.csv", "--with", "seal_dragg", "--png", "{dir}/out.png"], ["seal_drag"]),
+    ("unknown-free", ["fit", HINGE, "{dir}/d.csv", "--free", "ball_count", "--png", "{dir}/out.png"], ["ball_count"]),
+    ("fit-nothing", ["fit", HINGE, "{dir}/d.csv", "--png", "{dir}/out.png"], ["--with"]),
+    ("bad-error-model", ["compare", HINGE, "{dir}/d.csv", "--error-model", "loud", "--png", "{dir}/out.png"],
+     ["--error-model"]),
+    ("write-onto-input", ["optimize-beta", "{dir}/in.toml", "--write", "{dir}/in.toml"], ["in.toml", "--force"]),
+    ("fit-write-onto-input", ["fit", "{dir}/in.toml", "{dir}/d.csv", "--with", "seal_drag", "--write", "{dir}/in.toml"],
+     ["--force"]),
+    ("output-folder-missing", ["sweep-preload", HINGE, "--png", "{dir}/no/such/out.png"], ["does not exist"]),
+    ("measured-deg-bad", ["breakaway", HINGE, "--measured-deg", "95"], ["(0, 90]"]),
+    ("unknown-command", ["torqe"], ["torqe"]),
+]
+OPTION_CASES = [(i, {"d.csv": GOOD_CSV, "in.toml": "[load]\naxial_preload_N = 110.0\n"}, a, 2, m)
+                for i, a, m in OPTION_CASES]
+
+ALL = TOML_CASES + CSV_CASES + PLUGIN_CASES + OPTION_CASES
+
+
+def test_corpus_is_large_enough():
+    assert len(ALL) >= 40
+
+
+def _snapshot(d: Path):
+    return {p.relative_to(d): p.read_bytes() for p in d.rglob("*") if p.is_file() and "__pycache__" not in p.parts}
+
+
+@pytest.mark.parametrize("case_id, files, args, code, expect", ALL, ids=[c[0] for c in ALL])
+def test_bad_input(tmp_path, case_id, files, args, code, expect):
+    for name, text in files.items():
+        p = tmp_path / name
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_bytes(text if isinstance(text, bytes) else text.encode())
+    before = _snapshot(tmp_path)
+    argv = [a.replace("{dir}", str(tmp_path)) for a in args]
+    r = runner.invoke(app, argv)
+    assert r.exit_code == code, (r.exit_code, r.stdout, r.stderr, r.exception)
+    err = " ".join(r.stderr.split())
+    for s in expect:
+        assert s in err, f"{s!r} not in stderr: {err}"
+    assert "Traceback" not in r.stderr and "Traceback" not in r.stdout
+    assert _snapshot(tmp_path) == before, "an output file was created or changed"
+
+
+def test_json_mode_prints_nothing_on_error(tmp_path):
+    (tmp_path / "j.toml").write_text("[load]\naxial_preload_N = -1.0\n")
+    r = runner.invoke(app, ["torque", str(tmp_path / "j.toml"), "--json"])
+    assert r.exit_code == 2 and r.stdout == ""
+
+
+def test_bom_and_crlf_csv_simply_work(tmp_path):
+    p = tmp_path / "w.csv"
+    p.write_bytes(b"\xef\xbb\xbfaxial_preload_N,torque_Nm\r\n55,0.0013\r\n110,0.0038\r\n")
+    r = runner.invoke(app, ["compare", HINGE, str(p), "--json"])
+    assert r.exit_code == 0, r.stderr
+    assert json.loads(r.stdout)["metrics"]["n"] == 2
+
+
+def test_internal_error_is_one_line_unless_debug(monkeypatch):
+    import bearingtrade.reports as reports
+    monkeypatch.setattr(reports, "torque_report", lambda j: 1 / 0)
+    r = runner.invoke(app, ["torque"])
+    assert r.exit_code == 1 and "bug" in r.stderr and "Traceback" not in r.stderr
+    r = runner.invoke(app, ["--debug", "torque"])
+    assert r.exit_code == 1 and "Traceback" in r.stderr
+
+
+def test_force_allows_write_onto_input(tmp_path):
+    p = tmp_path / "in.toml"
+    p.write_text("[load]\naxial_preload_N = 110.0\n")
+    r = runner.invoke(app, ["optimize-beta", str(p), "--write", str(p), "--force"])
+    assert r.exit_code == 0, r.stderr
+    assert "contact_angle_deg = 20.7" in p.read_text()
