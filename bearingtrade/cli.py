@@ -265,8 +265,6 @@ def sweep_preload(config: ConfigArg = None,
                                                                      "(instead of --from/--to/--steps).")] = None,
                   png: PngOpt = None, csv: CsvOpt = None, json_out: JsonOpt = False, plugin: PluginOpt = None) -> None:
     """Torque against axial preload (Fig. 11), with its components and log-slope."""
-    import numpy as np
-
     from .reports import sweep_preload_report
     if values is not None:
         preloads = np.asarray(parse_floats(values, "--values"))
@@ -414,8 +412,6 @@ def torque_map(config: ConfigArg = None,
          "nominal_axial_preload_N": joint.inputs["axial_preload_N"], **m,
          "objective": "ridge = argmin over beta of T/(n_b P r_b) at each preload"}
     if csv:
-        import numpy as np
-
         from .outputs import write_csv
         bb, ff = np.meshgrid(betas, loads)
         write_csv(csv, ["axial_preload_N", "contact_angle_deg", "torque_Nm", "nondimensional_torque"],
@@ -428,7 +424,6 @@ def torque_map(config: ConfigArg = None,
         return emit_json(r)
     t = table(f"{r['joint']}: {betas.size} x {loads.size} torque map, optimum angle by preload",
               "preload [N]", "optimum beta [deg]", "T at optimum [N*m]", "T at nominal beta [N*m]")
-    import numpy as np
     idx = np.unique(np.linspace(0, loads.size - 1, min(loads.size, 9)).round().astype(int))
     nom = joint.inputs["contact_angle_deg"]
     for i in idx:
