@@ -1,0 +1,128 @@
+"""bearingtrade benchmarks: prints a table, then one JSON line per case.
+
+Timings are ratios or rates measured in one run on this machine (shared and noisy);
+they are figures to read, never pass/fail tests. Run: make bench
+"""
+from __future__ import annotations
+
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+from bearingtrade import analysis, model, sweeps
+from bearingtrade.config import load_joint
+from bearingtrade.measurements import Measurements
+from bearingtrade.synthetic import planted, simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+JOINT = load_joint()
+results: list[dict] = []
+
+
+def best_of(fn, repeat=3):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def grid_case(n_side: int, name: str):
+    betas = np.linspace(1, 89, n_side)
+    loads = np.geomspace(1, 1e4, n_side)
+    secs = best_of(lambda: sweeps.torque_map(JOINT, betas, loads))
+    pts = n_side * n_side
+    results.append({"name": name, "points": pts, "seconds": secs, "points_per_s": pts / secs})
+    return pts / secs
+
+
+def scalar_case(vector_rate: float):
+    rng = np.random.default_rng(0)
+    b, f = rng.uniform(1, 89, 1000), rng.uniform(1, 1e4, 1000)
+    base = dict(JOINT.inputs)
+
+    def loop():
+        for bi, fi in zip(b, f):
+            model.torque(dict(base, contact_angle_deg=float(bi), axial_preload_N=float(fi)))
+    secs = best_of(loop, 2)
+    rate = 1000 / secs
+    results.append({"name": "scalar_loop_1e3", "points": 1000, "seconds": secs, "points_per_s": rate})
+    results.append({"name": "scalar_vs_vectorised", "speedup": vector_rate / rate})
+
+
+def startup_case(runs: int = 7):
+    exe = Path(sys.executable).with_name("bearingtrade")
+    cmd = [str(exe), "torque", str(ROOT / "configs" / "hinge.toml"), "--json"]
+    ref = [sys.executable, "-c", "import numpy"]
+    tc, tn = [], []
+    for _ in range(runs):  # interleaved, back to back
+        for c, store in ((ref, tn), (cmd, tc)):
+            t0 = time.perf_counter()
+            subprocess.run(c, check=True, stdout=subprocess.DEVNULL)
+            store.append(time.perf_counter() - t0)
+    cli, npy = statistics.median(tc), statistics.median(tn)
+    results.append({"name": "startup_torque_json", "seconds": cli, "numpy_import_seconds": npy, "ratio": cli / npy,
+                    "target_ratio": 2.0})
+
+
+def diagnose_case(rows: int = 10_000):
+    rng = np.random.default_rng(1)
+    design = {"axial_preload_N": rng.uniform(20, 400, rows), "speed_deg_s": rng.uniform(0.1, 10, rows),
+              "temperature_C": rng.uniform(-10, 50, rows), "rotation_deg": rng.uniform(0.001, 5, rows)}
+    cols = simulate(JOINT, design, [planted(JOINT, "seal_drag", torque_Nm=3e-4)], 0.02, seed=2)
+    y = cols.pop("torque_Nm")
+    data = Measurements(Path("bench"), y, "torque_Nm", None, {"axial_preload_N": cols.pop("axial_preload_N")}, cols,
+                        {}, list(range(rows)))
+    t0 = time.perf_counter()
+    report = analysis.diagnose(analysis.Problem(JOINT, data))
+    secs = time.perf_counter() - t0
+    results.append({"name": "diagnose_1e4_rows", "rows": rows, "seconds": secs, "candidates": len(report["candidates"]),
+                    "verdict": report["verdict"]["effect"], "target_seconds": 3.0})
+
+
+def memory_case():
+    betas, loads = np.linspace(1, 89, 1000), np.geomspace(1, 1e4, 1000)
+    tracemalloc.start()
+    sweeps.torque_map(JOINT, betas, loads)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    results.append({"name": "peak_memory_grid_1e6", "points": 10**6, "peak_MB": peak / 1e6, "target_MB": 500,
+                    "chunk_points": sweeps.DEFAULT_CHUNK})
+
+
+def main():
+    rates = [grid_case(100, "grid_1e4"), grid_case(316, "grid_1e5"), grid_case(1000, "grid_1e6")]
+    scalar_case(rates[-1])
+    startup_case()
+    diagnose_case()
+    memory_case()
+    print(f"bearingtrade benchmark on {platform.node()} ({platform.machine()}, {os.cpu_count()} cores, "
+          f"Python {platform.python_version()}, numpy {np.__version__})")
+    print(f"{'case':<24}{'figure':>48}")
+    for r in results:
+        if "points_per_s" in r:
+            fig = f"{r['points']:>9,} pts  {r['seconds']:8.4f} s  {r['points_per_s'] / 1e6:7.2f} M pts/s"
+        elif "speedup" in r:
+            fig = f"vectorised / scalar = {r['speedup']:,.0f}x"
+        elif "ratio" in r:
+            fig = f"{r['seconds']:.3f} s = {r['ratio']:.2f}x 'import numpy' ({r['numpy_import_seconds']:.3f} s)"
+        elif "rows" in r:
+            fig = f"{r['rows']:,} rows, {r['candidates']} candidates: {r['seconds']:.2f} s"
+        else:
+            fig = f"peak {r['peak_MB']:.0f} MB (target < {r['target_MB']} MB)"
+        print(f"{r['name']:<24}{fig:>48}")
+    for r in results:
+        print(json.dumps(r))
+
+
+if __name__ == "__main__":
+    main()
