@@ -49,6 +49,14 @@ def column_unit(name: str) -> str:
     return name.rsplit("_", 1)[-1] if "_" in name else "-"
 
 
+def column_label(name: str) -> str:
+    """Axis label for a column: ``axial_preload_N`` -> ``axial preload [N]``."""
+    parts = name.split("_")
+    n_unit = 2 if name.endswith("_deg_s") else 1
+    stem = "_".join(parts[:-n_unit]) if len(parts) > n_unit else name
+    return f"{stem.replace('_', ' ')} [{column_unit(name)}]"
+
+
 # ----------------------------------------------------------------------------- the problem
 
 class Problem:
@@ -342,7 +350,9 @@ def fit(problem: Problem, free: Sequence[Effect | EffectSetting], fixed: Sequenc
     with np.errstate(all="ignore"):
         sol = least_squares(resid, np.array(x0), bounds=(np.array(lo), np.array(hi)), x_scale=np.array(xs),
                             method="trf", max_nfev=200 * (k + 1))
-    x = sol.x
+    # least_squares keeps iterates strictly inside the bounds; a value within 1e-5 scales of a bound is on it
+    x = np.where(np.abs(sol.x - np.array(lo)) < 1e-5 * np.array(xs), lo, sol.x)
+    x = np.where(np.abs(x - np.array(hi)) < 1e-5 * np.array(xs), hi, x)
     rss = float(np.sum(sol.fun**2))
     pred = problem.y - sol.fun * problem.scale
     stderr = corr = None
@@ -503,8 +513,9 @@ def _verdict(problem, null, results, cands, base_trends, columns) -> dict[str, A
                                f"depends on '{top['column']}' in a way no built-in effect does: write a plug-in "
                                f"effect that uses it (see `bearingtrade effects`)."}
         return {"effect": None, "confidence": "none", "kind": "none_needed",
-                "message": f"No missing effect is evident: the best candidate ({best_eff.name}) improves the BIC by "
-                           f"only {gain:.1f} (< {EVIDENCE_STRONG:g}) and the residual shows no significant trend. "
+                "message": f"No missing effect is evident: the best candidate ({best_eff.name}) changes the BIC by "
+                           f"{-gain:+.1f} (an improvement of at least {EVIDENCE_STRONG:g} is needed) and the residual "
+                           f"shows no significant trend. "
                            f"The model agrees with these data to within their noise."}
     post_structured = post_top is not None and post_top["p_adjusted"] < TREND_ALPHA
     if post_structured and share < 0.5:

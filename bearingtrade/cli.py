@@ -422,15 +422,19 @@ def torque_map(config: ConfigArg = None,
         plot_map(r, png)
     if json_out:
         return emit_json(r)
-    t = table(f"{r['joint']}: {betas.size} x {loads.size} torque map, optimum angle by preload",
-              "preload [N]", "optimum beta [deg]", "T at optimum [N*m]", "T at nominal beta [N*m]")
+    t = table(f"{r['joint']}: {betas.size} x {loads.size} torque map; optimum = min of T/(n_b P r_b) at each preload",
+              "preload [N]", "optimum beta [deg]", "T/(n_b P r_b) at optimum", "T/(n_b P r_b) at nominal beta",
+              "T at nominal beta [N*m]")
     idx = np.unique(np.linspace(0, loads.size - 1, min(loads.size, 9)).round().astype(int))
     nom = joint.inputs["contact_angle_deg"]
+    inside = betas[0] <= nom <= betas[-1]
     for i in idx:
         rb = r["optimum_angle_deg"][i]
-        t_opt = float(np.interp(rb, betas, m["torque_Nm"][i])) if np.isfinite(rb) else float("nan")
-        t_nom = float(np.interp(nom, betas, m["torque_Nm"][i])) if betas[0] <= nom <= betas[-1] else float("nan")
-        t.add_row(sig(float(loads[i])), f"{rb:.2f}" if np.isfinite(rb) else "edge", f"{t_opt:.4e}", f"{t_nom:.4e}")
+        nd_opt = float(np.interp(rb, betas, m["nondimensional_torque"][i])) if np.isfinite(rb) else float("nan")
+        nd_nom = float(np.interp(nom, betas, m["nondimensional_torque"][i])) if inside else float("nan")
+        t_nom = float(np.interp(nom, betas, m["torque_Nm"][i])) if inside else float("nan")
+        t.add_row(sig(float(loads[i])), f"{rb:.2f}" if np.isfinite(rb) else "range edge", f"{nd_opt:.4e}",
+                  f"{nd_nom:.4e}", f"{t_nom:.4e}")
     con = _stdout()
     con.print(t)
     for p, what in ((png, "plot"), (csv, "CSV")):
@@ -577,14 +581,15 @@ def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: P
               "RMSE [N*m]", "explained", "delta BIC", "BIC vs none")
     for c in r["candidates"]:
         t.add_row(c["effect"], _param_text(c["params"], c["stderr"]), f"{c['rmse_Nm']:.4g}",
-                  f"{100 * c['explained_share']:.0f} %", f"{c['delta_bic']:.1f}", f"{c['bic_vs_none']:+.1f}")
+                  f"{max(0.0, 100 * c['explained_share']):.0f} %", f"{c['delta_bic']:.1f}", f"{c['bic_vs_none']:+.1f}")
     con.print(t)
     for s in r["skipped"]:
         con.print(f"[dim]not a candidate: {s['effect']} ({s['reason']})[/dim]")
     v = r["verdict"]
     color = {"high": "green", "moderate": "yellow", "low": "yellow"}.get(v["confidence"], "cyan")
     from rich.markup import escape
-    con.print(f"[bold {color}]verdict ({v['confidence']} confidence):[/bold {color}] {escape(v['message'])}")
+    label = "verdict" if v["confidence"] == "none" else f"verdict ({v['confidence']} confidence)"
+    con.print(f"[bold {color}]{label}:[/bold {color}] {escape(v['message'])}")
     if png:
         con.print(f"wrote plot {png}")
 
@@ -662,9 +667,15 @@ def fit(config: ConfigReq, data: DataArg,
     if png:
         from .plots import plot_fit
         from .analysis import column_unit
+        from .analysis import residual_trends, strongest_trend
         cols = prob.data.columns()
         varying = [c for c, v in cols.items() if np.unique(v).size > 1]
-        xcol = varying[0] if varying else None
+        # plot against what the fitted effects depend on, else where the residual trended most
+        new = [joint.registry[n] for n in (with_ or []) if n not in existing]
+        needs = [c for e in new for c in e.needs if c in varying]
+        top = strongest_trend(residual_trends({c: cols[c] for c in varying}, prob.weighted(np.asarray(before)))) \
+            if varying else None
+        xcol = needs[0] if needs else (top["column"] if top else (varying[0] if varying else None))
         rss_after = prob.rss(res.predicted)
         plot_fit({**out, "columns": cols, "x_column": xcol, "x_unit": column_unit(xcol) if xcol else "",
                   "measured_Nm": prob.y, "predicted_before_Nm": before, "predicted_after_Nm": res.predicted,

@@ -145,8 +145,9 @@ def plot_compare(report: dict[str, Any], path) -> Path:
         mark = " (significant)" if col["p_value"] is not None and col["p_value"] < 0.01 else ""
         ax.set_title(f"vs {col['column']}: p = {col['p_value']:.2g}{mark}" if col["p_value"] is not None
                      else f"vs {col['column']}", color="C3" if mark else "k")
-        ax.set_xlabel(col["column"].replace("_", " ") + f" [{col['unit']}]")
-        ax.set_ylabel(f"standardised residual ({report['error_model']})")
+        from .analysis import column_label
+        ax.set_xlabel(column_label(col["column"]))
+        ax.set_ylabel(f"(measured - predicted) / sigma   [{report['error_model']} errors]")
     if not cols:
         axes[1].text(0.5, 0.5, "no column varies", ha="center", transform=axes[1].transAxes)
     fig.suptitle(f"{report['joint']}: model vs measurements", fontweight="bold")
@@ -172,8 +173,9 @@ def plot_fit(report: dict[str, Any], path) -> Path:
     ax2.plot(xs, (meas - before) / w, "C0o", ms=3, label="before")
     ax2.plot(xs, (meas - after) / w, "C3o", ms=3, label="after")
     ax2.axhline(0, color="k", lw=1)
-    ax2.set_ylabel(f"residual / sigma ({report['error_model']})")
-    ax2.set_xlabel((x_name or "row").replace("_", " ") + (f" [{report['x_unit']}]" if x_name else ""))
+    ax2.set_ylabel(f"(measured - predicted) / sigma\n[{report['error_model']} errors]")
+    from .analysis import column_label
+    ax2.set_xlabel(column_label(x_name) if x_name else "row")
     ax2.legend(fontsize=8)
     fig.suptitle(f"{report['joint']}: fit of {', '.join(report['with'])}", fontweight="bold")
     return _save(fig, path)
