@@ -19,6 +19,7 @@ import numpy as np
 import typer
 
 from .errors import BearingtradeError
+from .friction import NM_PER_OZIN
 
 app = typer.Typer(
     add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
@@ -143,6 +144,13 @@ def prepare_output(path: Optional[Path], *inputs, force: bool = False) -> Option
     return check_output_path(path, inputs, force)
 
 
+def said_written(con, **paths: Optional[Path]) -> None:
+    """Tell the user which output files were written."""
+    for what, path in paths.items():
+        if path:
+            con.print(f"wrote {what} {path}")
+
+
 def sig(x: float, n: int = 4) -> str:
     import math
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
@@ -190,7 +198,7 @@ def torque(config: ConfigArg = None, json_out: JsonOpt = False, plugin: PluginOp
     con.print(t)
     t = table("Friction torque (steady rolling, Eq. 35)", "quantity", "N*m", "oz-in", "share")
     for k, v in r["components_Nm"].items():
-        t.add_row(k, f"{v:.4e}", sig(v / 7.0615518e-3), f"{100 * r['components_share'][k]:.1f} %")
+        t.add_row(k, f"{v:.4e}", sig(v / NM_PER_OZIN), f"{100 * r['components_share'][k]:.1f} %")
     t.add_row("[bold]total[/bold]", f"[bold]{r['torque_Nm']:.4e}[/bold]", f"[bold]{sig(r['torque_ozin'])}[/bold]", "100 %")
     con.print(t)
     t = table("Contact state (per ball)", "quantity", "value", "unit")
@@ -231,7 +239,7 @@ def sweep_angle(config: ConfigArg = None,
     show_warnings(domain_warnings(joint, betas, [c["axial_preload_N"] for c in r["curves"]]))
     if csv:
         from .outputs import write_csv
-        rows = [(c["preload_scale"], c["axial_preload_N"], float(b), float(n), float(t), float(t) / 7.0615518e-3)
+        rows = [(c["preload_scale"], c["axial_preload_N"], float(b), float(n), float(t), float(t) / NM_PER_OZIN)
                 for c in r["curves"] for b, n, t in zip(betas, c["nondimensional_torque"], c["torque_Nm"])]
         write_csv(csv, ["preload_scale", "axial_preload_N", "contact_angle_deg", "nondimensional_torque",
                         "torque_Nm", "torque_ozin"], rows)
@@ -246,13 +254,11 @@ def sweep_angle(config: ConfigArg = None,
         m = c["minimum"]
         edge = "" if m["interior"] else " (range edge)"
         t.add_row(f"{c['preload_scale']:g}x", sig(c["axial_preload_N"]), f"{m['contact_angle_deg']:.2f}{edge}",
-                  f"{m['nondimensional_torque']:.4e}", f"{m['torque_Nm']:.4e}", sig(m["torque_Nm"] / 7.0615518e-3))
+                  f"{m['nondimensional_torque']:.4e}", f"{m['torque_Nm']:.4e}", sig(m["torque_Nm"] / NM_PER_OZIN))
     con = _stdout()
     con.print(t)
     con.print(f"[dim]objective: {ANGLE_OBJECTIVE}[/dim]")
-    for p, what in ((png, "plot"), (csv, "CSV")):
-        if p:
-            con.print(f"wrote {what} {p}")
+    said_written(con, plot=png, CSV=csv)
 
 
 @app.command("sweep-preload")
@@ -278,7 +284,7 @@ def sweep_preload(config: ConfigArg = None,
     if csv:
         from .outputs import write_csv
         comps = list(r["components_Nm"])
-        rows = [(float(f), float(t), float(t) / 7.0615518e-3, float(n), *[float(r["components_Nm"][c][i]) for c in comps])
+        rows = [(float(f), float(t), float(t) / NM_PER_OZIN, float(n), *[float(r["components_Nm"][c][i]) for c in comps])
                 for i, (f, t, n) in enumerate(zip(preloads, r["torque_Nm"], r["nondimensional_torque"]))]
         write_csv(csv, ["axial_preload_N", "torque_Nm", "torque_ozin", "nondimensional_torque",
                         *[f"{c}_Nm" for c in comps]], rows)
@@ -296,9 +302,7 @@ def sweep_preload(config: ConfigArg = None,
                   sig(float(r["log_slope"][i]), 3))
     con = _stdout()
     con.print(t)
-    for p, what in ((png, "plot"), (csv, "CSV")):
-        if p:
-            con.print(f"wrote {what} {p}")
+    said_written(con, plot=png, CSV=csv)
 
 
 @app.command("optimize-beta")
@@ -437,9 +441,7 @@ def torque_map(config: ConfigArg = None,
                   f"{nd_nom:.4e}", f"{t_nom:.4e}")
     con = _stdout()
     con.print(t)
-    for p, what in ((png, "plot"), (csv, "CSV")):
-        if p:
-            con.print(f"wrote {what} {p}")
+    said_written(con, plot=png, CSV=csv)
 
 
 # ----------------------------------------------------------------------------- measurements
@@ -545,8 +547,7 @@ def compare(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: Pn
         con.print("[dim]no [uncertainty] section in the config: no parameter-uncertainty band[/dim]")
     if r["trends"]:
         _print_trends(con, r["trends"])
-    if png:
-        con.print(f"wrote plot {png}")
+    said_written(con, plot=png)
 
 
 def _param_text(values: dict, errors: dict) -> str:
@@ -590,8 +591,7 @@ def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: P
     from rich.markup import escape
     label = "verdict" if v["confidence"] == "none" else f"verdict ({v['confidence']} confidence)"
     con.print(f"[bold {color}]{label}:[/bold {color}] {escape(v['message'])}")
-    if png:
-        con.print(f"wrote plot {png}")
+    said_written(con, plot=png)
 
 
 @app.command()
@@ -702,9 +702,7 @@ def fit(config: ConfigReq, data: DataArg,
     e.add_row("MAPE [%]", f"{mb['mape_pct']:.2f}", f"{ma['mape_pct']:.2f}")
     e.add_row("BIC", f"{out['bic_before']:.1f}", f"{out['bic_after']:.1f}")
     con.print(e)
-    for p_, what in ((write, "joint"), (png, "plot")):
-        if p_:
-            con.print(f"wrote {what} {p_}")
+    said_written(con, joint=write, plot=png)
 
 
 def main() -> None:

@@ -35,7 +35,8 @@ def _save(fig, path: str | Path) -> Path:
 
 
 def _ozin_axis(ax):
-    sec = ax.secondary_yaxis("right", functions=(lambda t: t / NM_PER_OZIN * 1e-3, lambda o: o * NM_PER_OZIN * 1e3))
+    """Secondary axis in oz-in for an axis plotted in mN*m."""
+    sec = ax.secondary_yaxis("right", functions=(lambda t: t * 1e-3 / NM_PER_OZIN, lambda o: o * NM_PER_OZIN * 1e3))
     sec.set_ylabel("torque [oz-in]")
     return sec
 
@@ -62,6 +63,7 @@ def plot_sweep_angle(report: dict[str, Any], path) -> Path:
     ax1.set_title("Objective (Fig. 10): minimum marked")
     ax1.legend(fontsize=8)
     ax2.set_ylabel("torque T [mN*m]")
+    _ozin_axis(ax2)
     ax2.set_title("Dimensional torque at fixed preload (no interior minimum)")
     fig.suptitle(f"{report['joint']}: friction torque vs contact angle", fontweight="bold")
     return _save(fig, path)
@@ -79,8 +81,7 @@ def plot_sweep_preload(report: dict[str, Any], path) -> Path:
     ax1.text(nom, ax1.get_ylim()[1] * 0.97, f" nominal {nom:g} N", va="top", fontsize=8, color="0.3")
     ax1.set_xlabel("axial preload F_a [N]")
     ax1.set_ylabel("torque T [mN*m]")
-    sec = ax1.secondary_yaxis("right", functions=(lambda t: t * 1e-3 / NM_PER_OZIN, lambda o: o * NM_PER_OZIN * 1e3))
-    sec.set_ylabel("torque [oz-in]")
+    _ozin_axis(ax1)
     ax1.set_title("Torque and its components (Fig. 11)")
     ax1.legend(loc="upper left", fontsize=8)
     ax2.plot(f, np.asarray(report["nondimensional_torque"]) * 1e3, "C3-")

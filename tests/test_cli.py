@@ -154,14 +154,17 @@ def test_fit_free_mu_on_paper_case():
     assert d["params"]["sliding_mu"]["sliding_mu"] == pytest.approx(0.250, abs=1e-3)
 
 
-@pytest.mark.skipif(shutil.which("bearingtrade") is None, reason="console script not installed")
+SCRIPT = shutil.which("bearingtrade", path=str(Path(sys.executable).parent)) or shutil.which("bearingtrade")
+
+
 def test_console_script_and_module_entry_points():
-    out = subprocess.run(["bearingtrade", "torque", HINGE, "--json"], capture_output=True, text=True, check=True)
+    assert SCRIPT, "the bearingtrade console script is not installed next to this Python"
+    out = subprocess.run([SCRIPT, "torque", HINGE, "--json"], capture_output=True, text=True, check=True)
     assert json.loads(out.stdout)["torque_Nm"] == pytest.approx(3.825e-3, rel=1e-3)
     out = subprocess.run([sys.executable, "-m", "bearingtrade", "sweep-preload", "--values", "110", "--json"],
                          capture_output=True, text=True, check=True)
     assert json.loads(out.stdout)["torque_Nm"][0] == pytest.approx(3.825e-3, rel=1e-3)
-    piped = subprocess.run(["bearingtrade", "torque", HINGE], capture_output=True, text=True, check=True)
+    piped = subprocess.run([SCRIPT, "torque", HINGE], capture_output=True, text=True, check=True)
     assert "\x1b[" not in piped.stdout  # no colour on a pipe
 
 
