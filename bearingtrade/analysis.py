@@ -366,27 +366,27 @@ def fit(problem: Problem, free: Sequence[Effect | EffectSetting], fixed: Sequenc
     else:
         msg = sol.message
         Js = J * np.array(xs)  # conditioned columns
-        u, s, vt = np.linalg.svd(Js, full_matrices=False)
-        tol = max(Js.shape) * np.finfo(float).eps * (s[0] if s.size else 0.0) * 1e4
-        bad = s <= tol
-        if np.any(bad) or not np.all(np.isfinite(s)):
-            for v in vt[bad]:
-                for j in np.nonzero(np.abs(v) > 0.3)[0]:
-                    name = f"{labels[j][0]}.{labels[j][1]}"
-                    if name not in unident:
-                        unident.append(name)
-            col_norm = np.linalg.norm(Js, axis=0)
-            for j in np.nonzero(col_norm <= tol)[0]:
-                name = f"{labels[j][0]}.{labels[j][1]}"
-                if name not in unident:
-                    unident.append(name)
-        good = ~bad
+        names = [f"{e}.{p}" for e, p in labels]
+        # Identifiability on unit-norm columns, so the null vectors name every parameter involved,
+        # whatever their scales: a column whose typical step (x_scale) moves the weighted residuals by
+        # < 1e-10 per row, or a near-null combination (condition number > 1e8).
+        norms = np.linalg.norm(Js, axis=0)
+        zero = norms <= 1e-10 * math.sqrt(problem.n)
+        unident = [names[j] for j in np.nonzero(zero)[0]]
+        if np.any(~zero):
+            Jn = Js[:, ~zero] / norms[~zero]
+            _, sn, vtn = np.linalg.svd(Jn, full_matrices=False)
+            idx = np.nonzero(~zero)[0]
+            for v in vtn[sn < 1e-8 * sn[0]]:
+                unident += [names[idx[j]] for j in np.nonzero(np.abs(v) > 0.1)[0] if names[idx[j]] not in unident]
+        _, s, vt = np.linalg.svd(Js, full_matrices=False)
+        good = s > max(Js.shape) * np.finfo(float).eps * (s[0] if s.size else 0.0)
         inv = (vt[good].T / s[good] ** 2) @ vt[good]
         cov = inv * np.outer(xs, xs) * (1.0 if problem.known_scale else rss / dof)
         var = np.diag(cov).copy()
         stderr = np.sqrt(np.where(var > 0, var, np.nan))
-        for j, name in enumerate(labels):
-            if f"{name[0]}.{name[1]}" in unident:
+        for j, name in enumerate(names):
+            if name in unident:
                 stderr[j] = np.nan
         with np.errstate(invalid="ignore", divide="ignore"):
             corr = cov / np.outer(stderr, stderr)

@@ -82,7 +82,7 @@ def guarded(func: Callable) -> Callable:
             fail(str(exc), 2)
         except KeyboardInterrupt:
             _stderr().print("interrupted")
-            raise typer.Exit(130)
+            raise typer.Exit(130) from None
         except Exception as exc:  # noqa: BLE001
             if _STATE["debug"]:
                 traceback.print_exc()
@@ -208,9 +208,11 @@ def torque(config: ConfigArg = None, json_out: JsonOpt = False, plugin: PluginOp
             ("spin parameter eps", r["epsilon"], "-"), ("band half-width delta", r["delta"], "-"),
             ("spin coefficient C_z", r["spin_coefficient"], "-"), ("conformity coefficient C_r", r["conformity_coefficient"], "-"),
             ("compression parameter K", r["compression_parameter"], "-"), ("conformity ratio c", r["conformity_ratio"], "-"),
+            ("Eq. 37 coefficients A1 / A2 / A3", None, "-"),
             ("nondimensional torque T/(n_b P r_b)", r["nondimensional_torque"], "-")]
     for name, v, unit in rows:
-        t.add_row(name, sig(float(v)), unit)
+        value = f"{sig(r['A1'])} / {sig(r['A2'])} / {sig(r['A3'])}" if v is None else sig(float(v))
+        t.add_row(name, value, unit)
     con.print(t)
     extra = f"; effects: {', '.join(r['effects'])}" if r["effects"] else ""
     con.print(f"[dim]kinematics = {r['kinematics']}{extra}[/dim]")
@@ -475,8 +477,9 @@ def effects(plugin: PluginOpt = None, json_out: JsonOpt = False,
     registry = load(config, plugin).registry if config else build_registry(list(plugin or []))
     docs = [e.describe() for e in registry.values()]
     if json_out:
+        from .effects import CONDITIONS
         return emit_json({"effects": docs, "conditions": {k: {"unit": c.unit, "doc": c.doc, "neutral": c.neutral}
-                                                          for k, c in __import__("bearingtrade").CONDITIONS.items()}})
+                                                          for k, c in CONDITIONS.items()}})
     con = _stdout()
     t = table("Effects (switch on with [effects.NAME] in the joint TOML; fit with `fit --with NAME`)",
               "effect", "kind", "formula", "parameter", "needs")
@@ -614,7 +617,6 @@ def fit(config: ConfigReq, data: DataArg,
     """
     from .analysis import fit as run_fit
     from .analysis import free_input_candidates, metrics
-    from .effects import EffectSetting
     if not with_ and not free:
         raise typer.BadParameter("name at least one --with EFFECT or --free INPUT", param_hint="--with/--free")
     prob = _problem(config, data, plugin, error_model)
@@ -640,8 +642,9 @@ def fit(config: ConfigReq, data: DataArg,
     res = run_fit(prob, targets, fixed)
     if res.unidentifiable:
         from .errors import FitError
-        raise FitError(f"the data cannot determine {', '.join(res.unidentifiable)} ({res.message}); "
-                       f"add measurements that vary what it depends on, or fit fewer parameters")
+        together = (" (only a combination of them is determined)" if len(res.unidentifiable) > 1 else "")
+        raise FitError(f"the data cannot determine {' and '.join(res.unidentifiable)}{together}; add measurements "
+                       f"that vary what they depend on, or fit fewer parameters")
     if not res.success:
         from .errors import FitError
         raise FitError(f"the fit did not converge: {res.message}")
@@ -685,9 +688,10 @@ def fit(config: ConfigReq, data: DataArg,
     con = _stdout()
     t = table(f"Fit of {', '.join(names)} to {data} (error model {prob.error_model})", "parameter", "value",
               "+/- standard error", "unit")
+    from .analysis import column_unit
     for (e, p), v in zip(res.fitted, res.values):
-        prm = (joint.registry[e].params[p] if e in joint.registry else None)
-        unit = prm.unit if prm else __import__("bearingtrade.analysis", fromlist=["x"]).column_unit(p)
+        prm = joint.registry[e].params[p] if e in joint.registry else None
+        unit = prm.unit if prm else column_unit(p)
         se = errs[e][p]
         t.add_row(f"{e}.{p}" if e != p else p, f"{v:.5g}", f"{se:.3g}" if se is not None else "undetermined", unit)
     con.print(t)

@@ -58,28 +58,45 @@ def hysteresis_torque(n_balls: ArrayLike, hysteresis_loss_factor: ArrayLike, bal
             * (semi_minor_inner * outer_contact_radius + semi_minor_outer * inner_contact_radius))
 
 
+def nondimensional_coefficients(sliding_mu: ArrayLike, hysteresis_loss_factor: ArrayLike, contact_angle: ArrayLike,
+                                inner_radius_ratio: ArrayLike, outer_radius_ratio: ArrayLike, spin_coeff: ArrayLike,
+                                conformity_coeff_inner: ArrayLike, conformity_coeff_outer: ArrayLike
+                                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The coefficients ``A1, A2, A3`` of Eq. 37  [-].
+
+    ``A1 = 1.1447 mu C_z sin(beta)``, ``A2 = 0.655 mu (C_ri R_o/r_b + C_ro R_i/r_b)``,
+    ``A3 = 0.108 alpha {[(R_i/r_b)/(1 + R_i/r_b)]^(1/3) R_o/r_b + [(R_o/r_b)/(R_o/r_b - 1)]^(1/3) R_i/r_b}``,
+    with the constants derived exactly (cbrt(3/2) etc., NOTES 1) rather than as printed.
+    ``inner_radius_ratio = R_i/r_b``, ``outer_radius_ratio = R_o/r_b``.
+    """
+    ri = np.asarray(inner_radius_ratio, dtype=float)
+    ro = np.asarray(outer_radius_ratio, dtype=float)
+    a1 = A1_CONSTANT * sliding_mu * spin_coeff * np.sin(contact_angle)
+    a2 = A2_CONSTANT * sliding_mu * (conformity_coeff_inner * ro + conformity_coeff_outer * ri)
+    a3 = A3_CONSTANT * hysteresis_loss_factor * (np.cbrt(ri / (1.0 + ri)) * ro + np.cbrt(ro / (ro - 1.0)) * ri)
+    return a1, a2, a3
+
+
 def nondimensional_torque(compression: ArrayLike, conformity: ArrayLike, poisson_ratio: ArrayLike,
                           sliding_mu: ArrayLike, hysteresis_loss_factor: ArrayLike,
                           contact_angle: ArrayLike, inner_radius_ratio: ArrayLike,
                           outer_radius_ratio: ArrayLike, spin_coeff: ArrayLike,
                           conformity_coeff_inner: ArrayLike, conformity_coeff_outer: ArrayLike
                           ) -> np.ndarray:
-    """Nondimensional torque ``T/(n_b P r_b)``  [-] (Eqs. 36-37).
+    """Nondimensional torque ``T/(n_b P r_b)``  [-] (Eq. 36).
 
-    ``A1 X + A2 X^2 + A3 Y`` with ``X = [K c/(c-1) (1-nu^2)]^(1/3)`` and
-    ``Y = [K (1-nu^2)]^(1/3)``. ``inner_radius_ratio = R_i/r_b``,
-    ``outer_radius_ratio = R_o/r_b``. The C coefficients still depend on eps,
-    which depends on b/r_b, so Eq. 36 is an identity with Eq. 35, not a shortcut.
+    ``A1 X + A2 X^2 + A3 Y`` with ``X = [K c/(c-1) (1-nu^2)]^(1/3)``,
+    ``Y = [K (1-nu^2)]^(1/3)`` and A1-A3 from :func:`nondimensional_coefficients`.
+    The C coefficients still depend on eps, which depends on b/r_b, so Eq. 36 is an
+    identity with Eq. 35, not a shortcut.
     """
     c = np.asarray(conformity, dtype=float)
     one_minus_nu2 = 1.0 - np.asarray(poisson_ratio, dtype=float) ** 2
     x = np.cbrt(compression * c / (c - 1.0) * one_minus_nu2)
     y = np.cbrt(compression * one_minus_nu2)
-    ri = np.asarray(inner_radius_ratio, dtype=float)
-    ro = np.asarray(outer_radius_ratio, dtype=float)
-    a1 = A1_CONSTANT * sliding_mu * spin_coeff * np.sin(contact_angle)
-    a2 = A2_CONSTANT * sliding_mu * (conformity_coeff_inner * ro + conformity_coeff_outer * ri)
-    a3 = A3_CONSTANT * hysteresis_loss_factor * (np.cbrt(ri / (1.0 + ri)) * ro + np.cbrt(ro / (ro - 1.0)) * ri)
+    a1, a2, a3 = nondimensional_coefficients(sliding_mu, hysteresis_loss_factor, contact_angle, inner_radius_ratio,
+                                             outer_radius_ratio, spin_coeff, conformity_coeff_inner,
+                                             conformity_coeff_outer)
     return a1 * x + a2 * x**2 + a3 * y
 
 

@@ -14,7 +14,7 @@ radians here, at the edge of the physics; everything below is SI.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Iterable, Mapping
 
 import numpy as np
@@ -62,7 +62,7 @@ class Evaluation:
     contact: ContactState
     inputs: dict[str, np.ndarray]
     nondimensional_torque: np.ndarray
-    n_balls: np.ndarray = field(default=None)  # type: ignore[assignment]
+    n_balls: np.ndarray
 
 
 def contact_state(inputs: Mapping[str, ArrayLike], kinematics: str = "cage") -> ContactState:
@@ -201,8 +201,12 @@ def evaluate(inputs: Mapping[str, ArrayLike], *, kinematics: str = "cage",
                                                     shape, eff.nonnegative)
     total = np.broadcast_to(sum(components.values()), shape)
     n_b = values["bearings"] * values["balls_per_bearing"]
+
+    # Eq. 36 covers the paper's three terms; effect torques are normalised the same way, T/(n_b P r_b)
+    extra = sum((v for k, v in components.items() if k not in PAPER_COMPONENTS), np.zeros(shape))
+    nondim = nondimensional(values, contact) + extra / (n_b * contact.ball_load_N * values["ball_radius_m"])
     return Evaluation(torque_Nm=total, components_Nm=components, contact=contact, inputs=values,
-                      nondimensional_torque=nondimensional(values, contact), n_balls=n_b)
+                      nondimensional_torque=nondim, n_balls=n_b)
 
 
 def torque(inputs: Mapping[str, ArrayLike], **kwargs) -> np.ndarray:

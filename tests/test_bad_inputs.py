@@ -187,3 +187,30 @@ def test_force_allows_write_onto_input(tmp_path):
     r = runner.invoke(app, ["optimize-beta", str(p), "--write", str(p), "--force"])
     assert r.exit_code == 0, r.stderr
     assert "contact_angle_deg = 20.7" in p.read_text()
+
+
+def test_unreadable_file_is_reported(tmp_path, monkeypatch):
+    # root ignores file permissions, so simulate the OS refusing the read
+    p = tmp_path / "locked.toml"
+    p.write_text("[load]\naxial_preload_N = 110.0\n")
+    real = Path.read_bytes
+
+    def refuse(self):
+        if self.name == "locked.toml":
+            raise PermissionError(13, "Permission denied")
+        return real(self)
+    monkeypatch.setattr(Path, "read_bytes", refuse)
+    r = runner.invoke(app, ["torque", str(p)])
+    assert r.exit_code == 2 and "locked.toml" in r.stderr and "Permission denied" in r.stderr
+
+
+def test_unidentifiable_fit_names_parameters_and_writes_nothing(tmp_path):
+    rows = "\n".join(f"{f},2.0,{0.0038 * (f / 110) ** 1.55 + 3e-4:.6g}" for f in range(40, 240, 10))
+    data = tmp_path / "d.csv"
+    data.write_text("axial_preload_N,speed_deg_s,torque_Nm\n" + rows + "\n")
+    out = tmp_path / "o.toml"
+    r = runner.invoke(app, ["fit", HINGE, str(data), "--with", "seal_drag", "--with", "viscous_drag",
+                            "--write", str(out)])
+    assert r.exit_code == 2, r.stderr
+    assert "cannot determine" in r.stderr and "seal_drag" in r.stderr and "viscous_drag" in r.stderr
+    assert "nan" not in r.stdout.lower() and not out.exists()

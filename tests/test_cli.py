@@ -164,6 +164,15 @@ def test_console_script_and_module_entry_points():
     out = subprocess.run([sys.executable, "-m", "bearingtrade", "sweep-preload", "--values", "110", "--json"],
                          capture_output=True, text=True, check=True)
     assert json.loads(out.stdout)["torque_Nm"][0] == pytest.approx(3.825e-3, rel=1e-3)
+    for args in (["sweep-angle", HINGE, "--steps", "5"], ["sweep-preload", HINGE, "--values", "55,110"],
+                 ["optimize-beta", HINGE], ["breakaway", HINGE, "--measured-deg", "54.2"],
+                 ["map", HINGE, "--beta", "5:45:5", "--preload", "50:100:3"], ["effects"],
+                 ["compare", HINGE, PAPER], ["diagnose", HINGE, PAPER], ["fit", HINGE, PAPER, "--free", "sliding_mu"]):
+        done = subprocess.run([SCRIPT, *args, "--json"], capture_output=True, text=True)
+        assert done.returncode == 0, (args, done.stderr)
+        json.loads(done.stdout)
+    bad = subprocess.run([SCRIPT, "torque", "/no/such.toml"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "not found" in bad.stderr and "Traceback" not in bad.stderr
     piped = subprocess.run([SCRIPT, "torque", HINGE], capture_output=True, text=True, check=True)
     assert "\x1b[" not in piped.stdout  # no colour on a pipe
 

@@ -123,3 +123,17 @@ def test_vectorised_equals_scalar_loop(table1):
     scalar = np.array([float(model.torque(dict(table1, contact_angle_deg=float(b), axial_preload_N=float(f))))
                        for b, f in zip(beta, fa)])
     assert_allclose(vec, scalar, rtol=1e-12)
+
+
+def test_eq37_coefficients_rebuild_eq36(table1):
+    from bearingtrade.reports import torque_report
+    from bearingtrade.config import load_joint
+    r = torque_report(load_joint())
+    k, c, nu = r["compression_parameter"], r["conformity_ratio"], 0.3
+    x = (k * c / (c - 1) * (1 - nu**2)) ** (1 / 3)
+    y = (k * (1 - nu**2)) ** (1 / 3)
+    assert_allclose(r["A1"] * x + r["A2"] * x**2 + r["A3"] * y, r["nondimensional_torque"], rtol=1e-12)
+    # each term is its dimensional component over n_b P r_b
+    scale = 48 * r["ball_load_N"] * 7.8e-4
+    assert_allclose(r["A1"] * x, r["components_Nm"]["spin"] / scale, rtol=1e-12)
+    assert_allclose(r["A3"] * y, r["components_Nm"]["hysteresis"] / scale, rtol=1e-12)

@@ -1,11 +1,8 @@
 """Property-based loader tests, interrupted writes, and extreme but legal sweeps."""
 import tomllib
-import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
-import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
