@@ -4,7 +4,7 @@ Library use::
 
     from bearingtrade import load_joint, evaluate
     joint = load_joint("configs/hinge.toml")
-    result = evaluate(joint.inputs, kinematics=joint.kinematics, effects=joint.effects)
+    result = evaluate(joint.inputs, effects=joint.effects, **joint.model_options)
     result.torque_Nm, result.components_Nm
 
 Only numpy is imported here; scipy and matplotlib are imported by the

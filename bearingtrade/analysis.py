@@ -92,7 +92,7 @@ class Problem:
         return set(self.data.conditions)
 
     def predict(self, settings: Sequence[EffectSetting], inputs: dict | None = None):
-        return evaluate(inputs or self.inputs, kinematics=self.joint.kinematics, effects=settings,
+        return evaluate(inputs or self.inputs, effects=settings, **self.joint.model_options,
                         conditions=self.conditions)
 
     def weighted(self, pred: np.ndarray) -> np.ndarray:
@@ -432,8 +432,8 @@ def _separating_measurement(problem: Problem, a: FitResult, b: FitResult) -> dic
         conds = {k: np.full(values.shape, v) for k, v in med_conds.items()}
         (inputs if col in inputs else conds)[col] = values
         try:
-            ta = evaluate(inputs, kinematics=problem.joint.kinematics, effects=a.settings, conditions=conds).torque_Nm
-            tb = evaluate(inputs, kinematics=problem.joint.kinematics, effects=b.settings, conditions=conds).torque_Nm
+            ta = evaluate(inputs, effects=a.settings, **problem.joint.model_options, conditions=conds).torque_Nm
+            tb = evaluate(inputs, effects=b.settings, **problem.joint.model_options, conditions=conds).torque_Nm
         except Exception:  # noqa: BLE001 - a probe outside a plug-in's domain is just skipped
             continue
         with np.errstate(divide="ignore", invalid="ignore"):

@@ -196,7 +196,8 @@ def torque(config: ConfigArg = None, json_out: JsonOpt = False, plugin: PluginOp
         src = "[dim]default (Table 1)[/dim]" if row["source"] != "config" else "config"
         t.add_row(row["key"], sig(row["value"], 6), row["unit"], src)
     con.print(t)
-    t = table("Friction torque (steady rolling, Eq. 35)", "quantity", "N*m", "oz-in", "share")
+    title = "Friction torque (Eq. 35" + (" components + effects)" if r["effects"] else ", steady rolling)")
+    t = table(title, "quantity", "N*m", "oz-in", "share")
     for k, v in r["components_Nm"].items():
         t.add_row(k, f"{v:.4e}", sig(v / NM_PER_OZIN), f"{100 * r['components_share'][k]:.1f} %")
     t.add_row("[bold]total[/bold]", f"[bold]{r['torque_Nm']:.4e}[/bold]", f"[bold]{sig(r['torque_ozin'])}[/bold]", "100 %")
@@ -210,12 +211,24 @@ def torque(config: ConfigArg = None, json_out: JsonOpt = False, plugin: PluginOp
             ("compression parameter K", r["compression_parameter"], "-"), ("conformity ratio c", r["conformity_ratio"], "-"),
             ("Eq. 37 coefficients A1 / A2 / A3", None, "-"),
             ("nondimensional torque T/(n_b P r_b)", r["nondimensional_torque"], "-")]
+    if r["hertz"] != "circular":
+        rows[3:3] = [("semi-major axis b_o (outer)", r["semi_major_axis_outer_m"], "m")]
+        rows[8:8] = [("spin parameter eps_o (outer)", r["epsilon_outer"], "-")]
+        rows[12:12] = [("conformity coefficient C_ro (outer)", r["conformity_coefficient_outer"], "-")]
     for name, v, unit in rows:
-        value = f"{sig(r['A1'])} / {sig(r['A2'])} / {sig(r['A3'])}" if v is None else sig(float(v))
+        if v is None:
+            value = (f"{sig(r['A1'])} / {sig(r['A2'])} / {sig(r['A3'])}" if r["A1"] is not None
+                     else "n/a (circular formulas only)")
+        else:
+            value = sig(float(v))
         t.add_row(name, value, unit)
     con.print(t)
+    for key, v in r["effective_inputs"].items():
+        nominal = joint.inputs[key]
+        if abs(v - nominal) > 1e-12 * max(abs(nominal), 1.0):
+            con.print(f"effective {key} = {v:.5g} (config {nominal:.5g}), changed by the input effects")
     extra = f"; effects: {', '.join(r['effects'])}" if r["effects"] else ""
-    con.print(f"[dim]kinematics = {r['kinematics']}{extra}[/dim]")
+    con.print(f"[dim]kinematics = {r['kinematics']}, hertz = {r['hertz']}{extra}[/dim]")
 
 
 # ----------------------------------------------------------------------------- sweeps

@@ -24,6 +24,7 @@ from typing import Any
 from .effects import CONDITIONS, Effect, EffectSetting
 from .errors import ConfigError
 from .plugins import build_registry
+from .model import HERTZ_MODELS
 from .strip import KINEMATICS
 
 #: b / r_b above which the half-space assumption of Hertz theory is stretched (warning only).
@@ -57,7 +58,7 @@ TABLE1_NAME = "Precision revolute hinge (Table 1)"
 
 SECTIONS = ("joint", "bearing", "material", "friction", "load", "model", "conditions", "uncertainty",
             "effects", "plugins")
-MODEL_OPTIONS = {"kinematics": KINEMATICS}
+MODEL_OPTIONS = {"kinematics": KINEMATICS, "hertz": HERTZ_MODELS}
 RULE_TEXT = {"pos": "must be > 0", "posint": "must be a whole number > 0", "angle": "must lie in (0, 90) deg",
              "poisson": "must lie in (-1, 0.5)", "nonneg": "must be >= 0"}
 
@@ -91,6 +92,7 @@ class Joint:
     name: str
     inputs: dict[str, float]
     kinematics: str = "cage"
+    hertz: str = "circular"
     effects: list[EffectSetting] = field(default_factory=list)
     conditions: dict[str, float] = field(default_factory=dict)
     uncertainty: dict[str, Uncertainty] = field(default_factory=dict)
@@ -98,6 +100,11 @@ class Joint:
     registry: dict[str, Effect] = field(default_factory=dict)
     path: Path | None = None
     defaulted: set[str] = field(default_factory=set)
+
+    @property
+    def model_options(self) -> dict[str, str]:
+        """The ``[model]`` variants, as keyword arguments of :func:`bearingtrade.model.evaluate`."""
+        return {"kinematics": self.kinematics, "hertz": self.hertz}
 
     @property
     def label(self) -> str:
@@ -110,7 +117,7 @@ class Joint:
         merged.update(inputs or {})
         conds = dict(self.conditions)
         conds.update(conditions or {})
-        return evaluate(merged, kinematics=self.kinematics,
+        return evaluate(merged, **self.model_options,
                         effects=self.effects if effects is None else effects, conditions=conds)
 
     def with_inputs(self, **changes: float) -> "Joint":
@@ -125,7 +132,7 @@ class Joint:
         for key, (section, _, rule) in INPUT_SPEC.items():
             val = self.inputs[key]
             doc.setdefault(section, {})[key] = int(val) if rule == "posint" else float(val)
-        doc["model"] = {"kinematics": self.kinematics}
+        doc["model"] = dict(self.model_options)
         if self.conditions:
             doc["conditions"] = dict(self.conditions)
         if self.uncertainty:
@@ -263,13 +270,13 @@ def joint_from_dict(raw: dict[str, Any], path: Path | None = None, extra_plugins
             defaulted.discard(key)
     check_geometry(inputs, where)
 
-    kinematics = "cage"
+    options = {"kinematics": "cage", "hertz": "circular"}
     for key, value in raw.get("model", {}).items():
         if key not in MODEL_OPTIONS:
             raise ConfigError(f"{where}[model] {key}: unknown option{_suggest(key, MODEL_OPTIONS)}")
         if value not in MODEL_OPTIONS[key]:
             raise ConfigError(f"{where}[model] {key} = {value!r}: choose one of {', '.join(MODEL_OPTIONS[key])}")
-        kinematics = value
+        options[key] = value
 
     plugin_files: list[Path] = []
     plugins = raw.get("plugins", {})
@@ -298,7 +305,7 @@ def joint_from_dict(raw: dict[str, Any], path: Path | None = None, extra_plugins
         conditions[key] = _number(f"{where}[conditions] {key}", value)
 
     uncertainty = {k: parse_uncertainty(k, v, where) for k, v in raw.get("uncertainty", {}).items()}
-    return Joint(name=name, inputs=inputs, kinematics=kinematics, effects=effects, conditions=conditions,
+    return Joint(name=name, inputs=inputs, **options, effects=effects, conditions=conditions,
                  uncertainty=uncertainty, plugin_files=plugin_files, registry=registry, path=path,
                  defaulted=defaulted)
 

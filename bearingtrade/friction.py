@@ -34,15 +34,20 @@ def spin_torque(n_balls: ArrayLike, sliding_mu: ArrayLike, ball_load: ArrayLike,
 def conformity_torque(n_balls: ArrayLike, sliding_mu: ArrayLike, ball_load: ArrayLike,
                       semi_major_axis: ArrayLike, ball_radius: ArrayLike,
                       conformity_coeff_inner: ArrayLike, conformity_coeff_outer: ArrayLike,
-                      inner_contact_radius: ArrayLike, outer_contact_radius: ArrayLike) -> np.ndarray:
+                      inner_contact_radius: ArrayLike, outer_contact_radius: ArrayLike,
+                      semi_major_axis_outer: ArrayLike | None = None) -> np.ndarray:
     """Conformity (Heathcote) microslip torque, ``n_b (mu P b^2 / 2 r_b^2)(C_ri R_o + C_ro R_i)``  [N*m].
 
-    Eq. 35, term 2 (from Eqs. 10 and 32). The paper, and this code, take the
-    same eps at both contacts, so C_ri = C_ro.
+    Eq. 35, term 2 (from Eqs. 10 and 32). The paper takes one b and the same eps at both
+    contacts, so C_ri = C_ro. ``semi_major_axis_outer`` (default: the same b) lets the two
+    contacts differ, as in the elliptical variant: ``(M_ri R_o + M_ro R_i)/(2 r_b)`` with
+    ``M_rk = C_rk mu P b_k^2 / r_b``.
     """
     rb = np.asarray(ball_radius, dtype=float)
-    return (np.asarray(n_balls, dtype=float) * 0.5 * sliding_mu * ball_load * semi_major_axis**2 / rb**2
-            * (conformity_coeff_inner * outer_contact_radius + conformity_coeff_outer * inner_contact_radius))
+    b_o = semi_major_axis if semi_major_axis_outer is None else semi_major_axis_outer
+    return (np.asarray(n_balls, dtype=float) * 0.5 * sliding_mu * ball_load / rb**2
+            * (conformity_coeff_inner * semi_major_axis**2 * outer_contact_radius
+               + conformity_coeff_outer * np.asarray(b_o) ** 2 * inner_contact_radius))
 
 
 def hysteresis_torque(n_balls: ArrayLike, hysteresis_loss_factor: ArrayLike, ball_load: ArrayLike,

@@ -121,3 +121,34 @@ def contact_semi_minor_axis_outer(ball_load: ArrayLike, elastic_constant: ArrayL
     ro = np.asarray(outer_contact_radius, dtype=float)
     return np.cbrt(_THREE_PI_OVER_TWO * np.asarray(ball_load, dtype=float)
                    * np.asarray(elastic_constant, dtype=float) * rb * ro / (ro - rb))
+
+
+def elliptical_contact(ball_load: ArrayLike, youngs_modulus: ArrayLike, poisson_ratio: ArrayLike,
+                       rolling_radius: ArrayLike, transverse_radius: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """Elliptical Hertz contact by the Hamrock-Brewe approximations: ``(b, a)``  [m].
+
+    Not in the paper: the ``[model] hertz = "elliptical"`` variant (NOTES, "Beyond the
+    paper's simplification"). ``rolling_radius`` R_x and ``transverse_radius`` R_y are the
+    effective radii of relative curvature, ``1/R_x = 1/r_b +/- 1/R_race`` and
+    ``1/R_y = 1/r_b - 1/r_g``; ``1/R = 1/R_x + 1/R_y``. With ``alpha_r = R_y/R_x`` (> 1 here):
+
+    * ellipticity ``k = 1.0339 alpha_r^0.6360``,
+    * elliptic integral ``E(k) ~ 1.0003 + 0.5968/alpha_r``,
+    * ``b = (6 k^2 E P R/(pi E'))^(1/3)`` across the groove, ``a = (6 E P R/(pi k E'))^(1/3)``
+      along the rolling direction, with ``E' = E/(1 - nu^2)`` for two bodies of one steel.
+
+    Accurate to a few percent for alpha_r >= 1 (Hamrock & Brewe, ASME J. Lubr. Technol.
+    105 (1983) 171-177). For a sphere on a flat (alpha_r = 1) it reduces to circular Hertz
+    within the approximation's 3 %.
+    """
+    rx = np.asarray(rolling_radius, dtype=float)
+    ry = np.asarray(transverse_radius, dtype=float)
+    e_prime = np.asarray(youngs_modulus, dtype=float) / (1.0 - np.asarray(poisson_ratio, dtype=float) ** 2)
+    ratio = ry / rx
+    k = 1.0339 * ratio**0.6360
+    ell = 1.0003 + 0.5968 / ratio
+    r = 1.0 / (1.0 / rx + 1.0 / ry)
+    load = np.asarray(ball_load, dtype=float)
+    b = np.cbrt(6.0 * k**2 * ell * load * r / (np.pi * e_prime))
+    a = np.cbrt(6.0 * ell * load * r / (np.pi * k * e_prime))
+    return b, a

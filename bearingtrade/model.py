@@ -20,7 +20,8 @@ from typing import Iterable, Mapping
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import friction, hertz, strip
+from . import friction, strip
+from . import hertz as hertz_mod
 from .effects import CONDITIONS, EffectContext, EffectSetting
 from .errors import PluginError
 
@@ -32,11 +33,18 @@ INPUT_KEYS = (
 )
 
 PAPER_COMPONENTS = ("spin", "conformity", "hysteresis")
+#: Contact models: the paper's circular-formula semi-axes (default), or elliptical Hertz (Hamrock-Brewe).
+HERTZ_MODELS = ("circular", "elliptical")
 
 
 @dataclass(frozen=True)
 class ContactState:
-    """Per-ball contact quantities (arrays broadcast over the inputs). SI units."""
+    """Per-ball contact quantities (arrays broadcast over the inputs). SI units.
+
+    The unsuffixed fields belong to the inner contact (the paper's Eq. 7 takes M_z there);
+    ``*_outer`` fields are the outer contact's. With the paper's circular formulas both
+    contacts share b and eps, so the outer fields equal the inner ones.
+    """
 
     ball_load_N: np.ndarray
     compression_parameter: np.ndarray
@@ -51,6 +59,10 @@ class ContactState:
     eta_2: np.ndarray
     spin_coefficient: np.ndarray
     conformity_coefficient: np.ndarray
+    semi_major_axis_outer_m: np.ndarray
+    epsilon_outer: np.ndarray
+    conformity_coefficient_outer: np.ndarray
+    hertz: str = "circular"
 
 
 @dataclass(frozen=True)
@@ -65,32 +77,52 @@ class Evaluation:
     n_balls: np.ndarray
 
 
-def contact_state(inputs: Mapping[str, ArrayLike], kinematics: str = "cage") -> ContactState:
+def contact_state(inputs: Mapping[str, ArrayLike], kinematics: str = "cage", hertz: str = "circular") -> ContactState:
     """Solve the contact of one ball: load, Hertz semi-axes, eps, delta, C_z, C_r.
 
-    Appendix Eqs. A3-A4, Eqs. 8, 16-20, 26, 28, 38-39, read as NOTES 1-9.
-    Both contacts share b, P and |eps|, so C_ri = C_ro (Eq. 5 and NOTES 9).
+    ``hertz="circular"`` (default): Appendix Eqs. A3-A4, Eqs. 8, 16-20, 26, 28, 38-39,
+    read as NOTES 1-9. Both contacts share b, P and |eps| (Eq. 5 and NOTES 9), so C_ri = C_ro.
+
+    ``hertz="elliptical"`` (a variant beyond the paper): Hamrock-Brewe elliptical contact
+    at each race (:func:`hertz.elliptical_contact`), so b_i != b_o; the spin is split
+    between the contacts by Eq. 5, M_zi = M_zo (:func:`strip.split_spin`), and each contact
+    gets its own eps, delta and C_r.
     """
+    if hertz not in HERTZ_MODELS:
+        raise ValueError(f"hertz must be one of {HERTZ_MODELS}, not {hertz!r}")
     beta = np.deg2rad(inputs["contact_angle_deg"])
     rb = np.asarray(inputs["ball_radius_m"], dtype=float)
     rg = np.asarray(inputs["groove_radius_m"], dtype=float)
     ri = np.asarray(inputs["inner_race_radius_m"], dtype=float)
-    k = hertz.hertz_elastic_constant(inputs["youngs_modulus_Pa"], inputs["poisson_ratio"])
-    load = hertz.ball_normal_load(inputs["axial_preload_N"], inputs["balls_per_bearing"], beta)
-    ro = hertz.outer_contact_radius(ri, rb, beta)
-    c = hertz.conformity_ratio(rg, rb)
-    b = hertz.contact_semi_major_axis(load, k, rb, rg)
-    a_i = hertz.contact_semi_minor_axis_inner(load, k, rb, ri)
-    a_o = hertz.contact_semi_minor_axis_outer(load, k, rb, ro)
-    eps = strip.spin_parameter(rb, b, c, beta, ri, ro, kinematics)
+    load = hertz_mod.ball_normal_load(inputs["axial_preload_N"], inputs["balls_per_bearing"], beta)
+    ro = hertz_mod.outer_contact_radius(ri, rb, beta)
+    c = hertz_mod.conformity_ratio(rg, rb)
+    if hertz == "circular":
+        k = hertz_mod.hertz_elastic_constant(inputs["youngs_modulus_Pa"], inputs["poisson_ratio"])
+        b = b_o = hertz_mod.contact_semi_major_axis(load, k, rb, rg)
+        a_i = hertz_mod.contact_semi_minor_axis_inner(load, k, rb, ri)
+        a_o = hertz_mod.contact_semi_minor_axis_outer(load, k, rb, ro)
+        eps = eps_o = strip.spin_parameter(rb, b, c, beta, ri, ro, kinematics)
+    else:
+        transverse = 1.0 / (1.0 / rb - 1.0 / rg)
+        b, a_i = hertz_mod.elliptical_contact(load, inputs["youngs_modulus_Pa"], inputs["poisson_ratio"],
+                                              1.0 / (1.0 / rb + 1.0 / ri), transverse)
+        b_o, a_o = hertz_mod.elliptical_contact(load, inputs["youngs_modulus_Pa"], inputs["poisson_ratio"],
+                                                1.0 / (1.0 / rb - 1.0 / ro), transverse)
+        r_ei, r_eo = strip.effective_radii(rb, c, beta, ri, ro)
+        total = np.sin(beta) * (1.0 / ri + 1.0 / ro) * (0.5 if kinematics == "literal" else 1.0)
+        eps, eps_o = strip.split_spin(total, rb, b, b_o, r_ei, r_eo)
     delta = strip.band_half_width(eps)
     eta_1, eta_2 = strip.slip_bands(eps, delta)
+    c_r = strip.conformity_coefficient(eta_1, eta_2)
+    c_r_o = c_r if hertz == "circular" else strip.conformity_coefficient(*strip.slip_bands(eps_o))
     return ContactState(
-        ball_load_N=load, compression_parameter=hertz.compression_parameter(load, inputs["youngs_modulus_Pa"], rb),
+        ball_load_N=load, compression_parameter=hertz_mod.compression_parameter(load, inputs["youngs_modulus_Pa"], rb),
         conformity_ratio=c, outer_contact_radius_m=ro, semi_major_axis_m=b,
         semi_minor_axis_inner_m=a_i, semi_minor_axis_outer_m=a_o, epsilon=eps, delta=delta,
         eta_1=eta_1, eta_2=eta_2, spin_coefficient=strip.spin_coefficient(eta_1, eta_2),
-        conformity_coefficient=strip.conformity_coefficient(eta_1, eta_2),
+        conformity_coefficient=c_r, semi_major_axis_outer_m=b_o, epsilon_outer=eps_o,
+        conformity_coefficient_outer=c_r_o, hertz=hertz,
     )
 
 
@@ -105,8 +137,8 @@ def paper_components(inputs: Mapping[str, ArrayLike], contact: ContactState) -> 
         "spin": friction.spin_torque(n_b, inputs["sliding_mu"], s.ball_load_N, s.semi_major_axis_m,
                                      s.spin_coefficient, beta),
         "conformity": friction.conformity_torque(n_b, inputs["sliding_mu"], s.ball_load_N, s.semi_major_axis_m, rb,
-                                                 s.conformity_coefficient, s.conformity_coefficient,
-                                                 ri, s.outer_contact_radius_m),
+                                                 s.conformity_coefficient, s.conformity_coefficient_outer,
+                                                 ri, s.outer_contact_radius_m, s.semi_major_axis_outer_m),
         "hysteresis": friction.hysteresis_torque(n_b, inputs["hysteresis_loss_factor"], s.ball_load_N, rb,
                                                  s.semi_minor_axis_inner_m, s.semi_minor_axis_outer_m,
                                                  ri, s.outer_contact_radius_m),
@@ -114,7 +146,15 @@ def paper_components(inputs: Mapping[str, ArrayLike], contact: ContactState) -> 
 
 
 def nondimensional(inputs: Mapping[str, ArrayLike], contact: ContactState) -> np.ndarray:
-    """``T/(n_b P r_b)`` from Eq. 36 (not from Eq. 35; tests check they agree)."""
+    """``T/(n_b P r_b)`` from Eq. 36 (not from Eq. 35; tests check they agree).
+
+    Eq. 36's constants hold for the circular formulas only; for the elliptical variant the
+    nondimensional torque is Eq. 35 divided by n_b P r_b.
+    """
+    if contact.hertz != "circular":
+        n_b = np.asarray(inputs["bearings"], dtype=float) * np.asarray(inputs["balls_per_bearing"], dtype=float)
+        total = sum(paper_components(inputs, contact).values())
+        return total / (n_b * contact.ball_load_N * np.asarray(inputs["ball_radius_m"], dtype=float))
     beta = np.deg2rad(inputs["contact_angle_deg"])
     rb = np.asarray(inputs["ball_radius_m"], dtype=float)
     s = contact
@@ -141,7 +181,7 @@ def _check_effect_output(name: str, source: str, value, shape, nonnegative: bool
     return arr
 
 
-def evaluate(inputs: Mapping[str, ArrayLike], *, kinematics: str = "cage",
+def evaluate(inputs: Mapping[str, ArrayLike], *, kinematics: str = "cage", hertz: str = "circular",
              effects: Iterable[EffectSetting] = (), conditions: Mapping[str, ArrayLike] | None = None
              ) -> Evaluation:
     """Evaluate the joint friction torque and its breakdown.
@@ -151,6 +191,7 @@ def evaluate(inputs: Mapping[str, ArrayLike], *, kinematics: str = "cage",
     inputs : every key of :data:`INPUT_KEYS`; scalars or arrays that broadcast
         together (units as in the key names)
     kinematics : ``"cage"`` (default) or ``"literal"`` spin kinematics (NOTES 9)
+    hertz : ``"circular"`` (default, the paper) or ``"elliptical"`` contact (Hamrock-Brewe)
     effects : switched-on effects with their parameters, applied in order
     conditions : test-condition arrays (``speed_deg_s``...); a missing known
         condition takes its neutral value (:data:`bearingtrade.effects.CONDITIONS`)
@@ -185,7 +226,7 @@ def evaluate(inputs: Mapping[str, ArrayLike], *, kinematics: str = "cage",
                 raise PluginError(f"input effect {setting.name!r} changed unknown input {key!r}")
             values[key] = _check_effect_output(setting.name, setting.effect.source, val, shape, False)
 
-    contact = contact_state(values, kinematics)
+    contact = contact_state(values, kinematics, hertz)
     components = paper_components(values, contact)
     steady = None
     for late in (False, True):

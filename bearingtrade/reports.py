@@ -53,12 +53,13 @@ def torque_report(joint: Joint) -> dict[str, Any]:
     f = lambda x: float(np.asarray(x))  # noqa: E731
     total = f(e.torque_Nm)
     rb = joint.inputs["ball_radius_m"]
-    a1, a2, a3 = friction.nondimensional_coefficients(
+    # Eq. 37's A1-A3 hold for the paper's circular formulas only
+    a1, a2, a3 = (None, None, None) if joint.hertz != "circular" else friction.nondimensional_coefficients(
         e.inputs["sliding_mu"], e.inputs["hysteresis_loss_factor"], np.deg2rad(e.inputs["contact_angle_deg"]),
         joint.inputs["inner_race_radius_m"] / rb, c.outer_contact_radius_m / rb, c.spin_coefficient,
         c.conformity_coefficient, c.conformity_coefficient)
     return {
-        "joint": joint.name, "config": joint.label, "kinematics": joint.kinematics,
+        "joint": joint.name, "config": joint.label, "kinematics": joint.kinematics, "hertz": joint.hertz,
         "torque_Nm": total, "torque_ozin": total / NM_PER_OZIN,
         "components_Nm": {k: f(v) for k, v in e.components_Nm.items()},
         "components_share": {k: f(v) / total if total else None for k, v in e.components_Nm.items()},
@@ -68,7 +69,9 @@ def torque_report(joint: Joint) -> dict[str, Any]:
         "epsilon": f(c.epsilon), "delta": f(c.delta), "spin_coefficient": f(c.spin_coefficient),
         "conformity_coefficient": f(c.conformity_coefficient), "compression_parameter": f(c.compression_parameter),
         "conformity_ratio": f(c.conformity_ratio), "nondimensional_torque": f(e.nondimensional_torque),
-        "A1": f(a1), "A2": f(a2), "A3": f(a3),
+        "A1": None if a1 is None else f(a1), "A2": None if a2 is None else f(a2), "A3": None if a3 is None else f(a3),
+        "semi_major_axis_outer_m": f(c.semi_major_axis_outer_m), "epsilon_outer": f(c.epsilon_outer),
+        "conformity_coefficient_outer": f(c.conformity_coefficient_outer),
         "effects": {s.name: dict(s.params) for s in joint.effects},
         "effective_inputs": {k: f(e.inputs[k]) for k in ("axial_preload_N", "sliding_mu")},
         "inputs": inputs_table(joint), "defaulted": sorted(joint.defaulted),

@@ -22,7 +22,7 @@ DEFAULT_CHUNK = 200_000
 
 
 def _eval(joint: Joint, **inputs):
-    return evaluate(dict(joint.inputs, **inputs), kinematics=joint.kinematics, effects=joint.effects,
+    return evaluate(dict(joint.inputs, **inputs), effects=joint.effects, **joint.model_options,
                     conditions=joint.conditions)
 
 

@@ -35,7 +35,7 @@ def simulate(joint: Joint, design: Mapping[str, Sequence[float]], effects: Seque
     n = len(next(iter(cols.values())))
     inputs = {k: np.broadcast_to(cols.get(k, joint.inputs[k]), (n,)) for k in INPUT_KEYS}
     conds = {k: v for k, v in cols.items() if k not in INPUT_KEYS}
-    true = np.asarray(evaluate(inputs, kinematics=joint.kinematics, effects=list(effects),
+    true = np.asarray(evaluate(inputs, effects=list(effects), **joint.model_options,
                                conditions=conds).torque_Nm, dtype=float)
     if extra_torque_Nm is not None:
         true = true + extra_torque_Nm

@@ -183,3 +183,12 @@ def test_heavy_modules_not_imported_by_torque():
             "print(any(m.startswith(('matplotlib', 'scipy')) for m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_elliptical_hertz_variant_from_toml(tmp_path):
+    p = tmp_path / "ell.toml"
+    p.write_text('[model]\nhertz = "elliptical"\n')
+    d = run_json("torque", p)
+    assert d["hertz"] == "elliptical"
+    assert d["torque_Nm"] == pytest.approx(1.727 * 3.825e-3, rel=3e-3)
+    assert d["semi_major_axis_m"] == pytest.approx(1.376e-4, rel=1e-3)

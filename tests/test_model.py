@@ -71,8 +71,9 @@ def test_literal_and_pure_rolling_variants(table1):
     from dataclasses import replace
     from bearingtrade import strip
     e1, e2 = strip.slip_bands(0.0)
-    rolled = replace(c, epsilon=0.0, spin_coefficient=strip.spin_coefficient(e1, e2),
-                     conformity_coefficient=strip.conformity_coefficient(e1, e2))
+    cr = strip.conformity_coefficient(e1, e2)
+    rolled = replace(c, epsilon=0.0, epsilon_outer=0.0, spin_coefficient=strip.spin_coefficient(e1, e2),
+                     conformity_coefficient=cr, conformity_coefficient_outer=cr)
     assert_allclose(sum(model.paper_components(table1, rolled).values()), 3.334e-3, rtol=REL)
 
 
@@ -137,3 +138,47 @@ def test_eq37_coefficients_rebuild_eq36(table1):
     scale = 48 * r["ball_load_N"] * 7.8e-4
     assert_allclose(r["A1"] * x, r["components_Nm"]["spin"] / scale, rtol=1e-12)
     assert_allclose(r["A3"] * y, r["components_Nm"]["hysteresis"] / scale, rtol=1e-12)
+
+
+# ---------------------------------------------------------------- elliptical Hertz variant (beyond the paper)
+
+def test_split_spin_reduces_to_closed_form_for_equal_contacts(table1):
+    from bearingtrade import strip
+    c = model.contact_state(table1)
+    beta = np.deg2rad(15.0)
+    r_ei, r_eo = strip.effective_radii(7.8e-4, c.conformity_ratio, beta, 8.9e-3, c.outer_contact_radius_m)
+    total = np.sin(beta) * (1 / 8.9e-3 + 1 / c.outer_contact_radius_m)
+    eps_i, eps_o = strip.split_spin(total, 7.8e-4, c.semi_major_axis_m, c.semi_major_axis_m, r_ei, r_eo)
+    assert_allclose([eps_i, eps_o], [c.epsilon, c.epsilon], rtol=1e-12)
+
+
+def test_hamrock_brewe_close_to_circular_hertz_for_a_sphere():
+    from bearingtrade import hertz
+    b, a = hertz.elliptical_contact(10.0, 200e9, 0.3, 0.01, 0.01)
+    # circular Hertz, sphere of radius r on a flat: a = (3 W r / (4 E*))^(1/3), E* = E / (2 (1 - nu^2))
+    exact = np.cbrt(1.5 * 10.0 * 0.01 * (1 - 0.3**2) / 200e9)
+    assert_allclose([a, b], exact, rtol=0.03)  # the approximation's stated accuracy
+
+
+def test_elliptical_variant_table1(table1):
+    c = model.evaluate(table1)
+    e = model.evaluate(table1, hertz="elliptical")
+    # NOTES estimate b about 37 % larger than the paper's circular formula: confirmed
+    assert_allclose(e.contact.semi_major_axis_m / c.contact.semi_major_axis_m, 1.37, atol=0.01)
+    # NOTES guessed "about twice the torque"; the Hamrock-Brewe contact gives 1.73x
+    assert_allclose(e.torque_Nm / c.torque_Nm, 1.727, atol=0.005)
+    # spin equilibrium Eq. 5 holds at the solution: C_z(eps_i) b_i = C_z(eps_o) b_o
+    from bearingtrade import strip
+    s = e.contact
+    cz_o = strip.spin_coefficient(*strip.slip_bands(s.epsilon_outer))
+    assert_allclose(s.spin_coefficient * s.semi_major_axis_m, cz_o * s.semi_major_axis_outer_m, rtol=1e-9)
+    assert_allclose(e.nondimensional_torque, e.torque_Nm / (48 * s.ball_load_N * 7.8e-4), rtol=1e-12)
+
+
+def test_elliptical_variant_vectorises(table1):
+    grid = dict(table1, contact_angle_deg=np.linspace(3, 60, 12)[:, None], axial_preload_N=np.geomspace(5, 800, 9))
+    vec = model.torque(grid, hertz="elliptical")
+    one = model.torque(dict(table1, contact_angle_deg=grid["contact_angle_deg"][4, 0],
+                            axial_preload_N=grid["axial_preload_N"][6]), hertz="elliptical")
+    assert vec.shape == (12, 9) and np.all(np.isfinite(vec)) and np.all(vec > 0)
+    assert_allclose(vec[4, 6], one, rtol=1e-12)
