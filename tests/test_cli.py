@@ -192,3 +192,22 @@ def test_elliptical_hertz_variant_from_toml(tmp_path):
     assert d["hertz"] == "elliptical"
     assert d["torque_Nm"] == pytest.approx(1.727 * 3.825e-3, rel=3e-3)
     assert d["semi_major_axis_m"] == pytest.approx(1.376e-4, rel=1e-3)
+
+
+def test_no_color_is_honoured_even_when_colour_is_forced():
+    import os
+    env = dict(os.environ, FORCE_COLOR="1")
+    coloured = subprocess.run([SCRIPT, "torque", "/no/such.toml"], capture_output=True, text=True, env=env)
+    assert "\x1b[1;31m" in coloured.stderr  # the test can fail: forced colour does colour
+    env["NO_COLOR"] = "1"
+    plain = subprocess.run([SCRIPT, "torque", "/no/such.toml"], capture_output=True, text=True, env=env)
+    assert "\x1b[1;31m" not in plain.stderr and "\x1b[31m" not in plain.stderr
+
+
+def test_fit_free_input_write_updates_config_value(tmp_path):
+    out = tmp_path / "mu.toml"
+    d = run_json("fit", HINGE, PAPER, "--free", "sliding_mu", "--write", out)
+    assert d["written"] == str(out)
+    back = run_json("torque", out)
+    assert back["torque_Nm"] == pytest.approx(3.191e-3, rel=1e-3)  # now matches the 54.2 deg measurement
+    assert "effects" not in out.read_text()
