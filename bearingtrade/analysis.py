@@ -485,7 +485,6 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None) -> dic
         "baseline_rmse_Nm": float(np.sqrt(np.mean((baseline_pred - problem.y) ** 2))),
         "baseline_rss_weighted": baseline_rss, "existing_effects": [s.name for s in existing],
         "candidates": cands, "skipped": skipped, "trends": base_trends, "verdict": verdict,
-        "_results": results, "_null": null,
     }
 
 

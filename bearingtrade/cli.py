@@ -59,7 +59,8 @@ def _stdout():
 
 
 def warn(msg: str) -> None:
-    _stderr().print(f"[yellow]warning:[/yellow] {msg}", markup=True, soft_wrap=True)
+    from rich.markup import escape
+    _stderr().print(f"[yellow]warning:[/yellow] {escape(msg)}", soft_wrap=True)
 
 
 def fail(msg: str, code: int = 2):
@@ -468,6 +469,17 @@ DataArg = Annotated[Path, typer.Argument(help="Measurement CSV (torque_Nm, torqu
 ConfigReq = Annotated[Path, typer.Argument(help="Joint TOML file.", show_default=False)]
 
 
+def _analyse(config, data, plugin, error_model, png, run, plot):
+    """Shared by compare and diagnose: load, check the output path, run, plot."""
+    prob = _problem(config, data, plugin, error_model)
+    png = prepare_output(png, config, data)
+    report = run(prob)
+    if png:
+        from . import plots
+        getattr(plots, plot)(report, png)
+    return report, png
+
+
 def _problem(config, data, plugin, error_model):
     from .analysis import ERROR_MODELS, Problem
     from .measurements import read_measurements
@@ -488,6 +500,7 @@ def effects(plugin: PluginOpt = None, json_out: JsonOpt = False,
     """List every effect (built-in and plug-in): physics, formula, parameters with units, needed conditions."""
     from .plugins import build_registry
     registry = load(config, plugin).registry if config else build_registry(list(plugin or []))
+    from rich.markup import escape
     docs = [e.describe() for e in registry.values()]
     if json_out:
         from .effects import CONDITIONS
@@ -499,11 +512,12 @@ def effects(plugin: PluginOpt = None, json_out: JsonOpt = False,
     for d in docs:
         params = "\n".join(f"{k} [{p['unit']}] default {p['default']:g}, bounds [{p['bounds'][0]:g}, {p['bounds'][1]:g}]"
                            + ("" if p["fitted"] else " (setting)") for k, p in d["params"].items())
-        t.add_row(f"{d['name']}\n[dim]{d['source']}[/dim]", d["kind"], d["formula"], params, ", ".join(d["needs"]) or "-")
+        t.add_row(f"{escape(d['name'])}\n[dim]{escape(d['source'])}[/dim]", d["kind"], escape(d["formula"]),
+                  escape(params), ", ".join(d["needs"]) or "-")
     con.print(t)
     for d in docs:
-        cite = f" [dim]({d['citation']})[/dim]" if d["citation"] else ""
-        con.print(f"[bold]{d['name']}[/bold]: {d['physics']}{cite}")
+        cite = f" [dim]({escape(d['citation'])})[/dim]" if d["citation"] else ""
+        con.print(f"[bold]{escape(d['name'])}[/bold]: {escape(d['physics'])}{cite}")
 
 
 def _print_trends(con, trends):
@@ -524,12 +538,7 @@ def compare(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: Pn
             plugin: PluginOpt = None, error_model: ErrorModelOpt = "auto") -> None:
     """Compare the model with measurements: errors, worst rows, parameter-uncertainty band, residual trends."""
     from .analysis import compare as run_compare
-    prob = _problem(config, data, plugin, error_model)
-    png = prepare_output(png, config, data)
-    r = run_compare(prob)
-    if png:
-        from .plots import plot_compare
-        plot_compare(r, png)
+    r, png = _analyse(config, data, plugin, error_model, png, run_compare, "plot_compare")
     if json_out:
         return emit_json(r)
     con = _stdout()
@@ -560,7 +569,7 @@ def compare(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: Pn
         con.print(u)
         con.print(r["uncertainty_verdict"])
     else:
-        con.print("[dim]no [uncertainty] section in the config: no parameter-uncertainty band[/dim]")
+        con.print("[dim]no \\[uncertainty] section in the config: no parameter-uncertainty band[/dim]")
     if r["trends"]:
         _print_trends(con, r["trends"])
     said_written(con, plot=png)
@@ -580,13 +589,7 @@ def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: P
              plugin: PluginOpt = None, error_model: ErrorModelOpt = "auto") -> None:
     """Fit every candidate effect the data allow, rank them by BIC, and say which effect is most likely missing."""
     from .analysis import diagnose as run_diagnose
-    prob = _problem(config, data, plugin, error_model)
-    png = prepare_output(png, config, data)
-    r = run_diagnose(prob)
-    r.pop("_results"), r.pop("_null")
-    if png:
-        from .plots import plot_diagnose
-        plot_diagnose(r, png)
+    r, png = _analyse(config, data, plugin, error_model, png, run_diagnose, "plot_diagnose")
     if json_out:
         return emit_json(r)
     con = _stdout()
