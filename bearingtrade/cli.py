@@ -147,9 +147,10 @@ def prepare_output(path: Optional[Path], *inputs, force: bool = False) -> Option
 
 def said_written(con, **paths: Optional[Path]) -> None:
     """Tell the user which output files were written."""
+    from rich.markup import escape
     for what, path in paths.items():
         if path:
-            con.print(f"wrote {what} {path}")
+            con.print(f"wrote {what} {escape(str(path))}")
 
 
 def sig(x: float, n: int = 4) -> str:
@@ -352,7 +353,8 @@ def optimize_beta(config: ConfigArg = None,
     con.print(t)
     con.print(f"[dim]minimised: {ANGLE_OBJECTIVE}[/dim]")
     if write:
-        con.print(f"wrote {write} (contact_angle_deg = {r['contact_angle_deg']:.4f})")
+        said_written(con, joint=write)
+        con.print(f"contact_angle_deg = {r['contact_angle_deg']:.4f} in the written joint")
 
 
 # ----------------------------------------------------------------------------- breakaway
@@ -567,7 +569,7 @@ def compare(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: Pn
         u.add_row("all, worst case", "", f"{b['low_ratio']:.3f}", f"{b['high_ratio']:.3f}")
         u.add_row("all, root-sum-square", "", f"{b['rss_low_ratio']:.3f}", f"{b['rss_high_ratio']:.3f}")
         con.print(u)
-        con.print(r["uncertainty_verdict"])
+        con.print(r["uncertainty_verdict"], markup=False)
     else:
         con.print("[dim]no \\[uncertainty] section in the config: no parameter-uncertainty band[/dim]")
     if r["trends"]:
@@ -593,7 +595,8 @@ def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: P
     if json_out:
         return emit_json(r)
     con = _stdout()
-    con.print(f"[bold]{r['joint']}[/bold] vs {r['data']}: n = {r['n']}, error model {r['error_model']}, "
+    from rich.markup import escape
+    con.print(f"[bold]{escape(r['joint'])}[/bold] vs {escape(r['data'])}: n = {r['n']}, error model {r['error_model']}, "
               f"RMSE without a new effect {r['baseline_rmse_Nm']:.4g} N*m"
               + (f"; already in the model: {', '.join(r['existing_effects'])} (refitted with each candidate)"
                  if r["existing_effects"] else ""))
@@ -604,10 +607,9 @@ def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: P
                   f"{max(0.0, 100 * c['explained_share']):.0f} %", f"{c['delta_bic']:.1f}", f"{c['bic_vs_none']:+.1f}")
     con.print(t)
     for s in r["skipped"]:
-        con.print(f"[dim]not a candidate: {s['effect']} ({s['reason']})[/dim]")
+        con.print(f"[dim]not a candidate: {escape(s['effect'])} ({escape(s['reason'])})[/dim]")
     v = r["verdict"]
     color = {"high": "green", "moderate": "yellow", "low": "yellow"}.get(v["confidence"], "cyan")
-    from rich.markup import escape
     label = "verdict" if v["confidence"] == "none" else f"verdict ({v['confidence']} confidence)"
     con.print(f"[bold {color}]{label}:[/bold {color}] {escape(v['message'])}")
     said_written(con, plot=png)
