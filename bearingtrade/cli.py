@@ -92,9 +92,24 @@ def guarded(func: Callable) -> Callable:
     return wrapper
 
 
-def emit_json(doc: Any) -> None:
+def emit_json(doc: Any, stream_keys: tuple[str, ...] = ()) -> None:
+    """Print one JSON document. 2-D arrays under ``stream_keys`` are written row by row, so a
+    huge map never exists as Python lists (NaN becomes null)."""
     from .reports import jsonable
-    sys.stdout.write(json.dumps(jsonable(doc), indent=2, allow_nan=False) + "\n")
+    small = {k: v for k, v in doc.items() if k not in stream_keys}
+    text = json.dumps(jsonable(small), indent=2, allow_nan=False)
+    if not stream_keys:
+        sys.stdout.write(text + "\n")
+        return
+    out = sys.stdout
+    out.write(text[:-2] + ("," if small else ""))
+    for n, key in enumerate(stream_keys):
+        out.write(f'\n  "{key}": [')
+        for i, row in enumerate(np.atleast_2d(doc[key])):
+            cells = ", ".join("null" if not np.isfinite(v) else repr(v) for v in row.tolist())
+            out.write(("," if i else "") + f"\n    [{cells}]")
+        out.write("\n  ]" + ("," if n < len(stream_keys) - 1 else ""))
+    out.write("\n}\n")
 
 
 def load(config: Optional[Path], plugins: Optional[list[Path]] = None):
@@ -434,16 +449,15 @@ def torque_map(config: ConfigArg = None,
          "nominal_axial_preload_N": joint.inputs["axial_preload_N"], **m,
          "objective": "ridge = argmin over beta of T/(n_b P r_b) at each preload"}
     if csv:
-        from .outputs import write_csv
-        bb, ff = np.meshgrid(betas, loads)
-        write_csv(csv, ["axial_preload_N", "contact_angle_deg", "torque_Nm", "nondimensional_torque"],
-                  zip(ff.ravel().tolist(), bb.ravel().tolist(), m["torque_Nm"].ravel().tolist(),
-                      m["nondimensional_torque"].ravel().tolist()))
+        from .outputs import write_csv_blocks
+        rows = (np.column_stack([np.full(betas.size, f), betas, m["torque_Nm"][i], m["nondimensional_torque"][i]])
+                for i, f in enumerate(loads))
+        write_csv_blocks(csv, ["axial_preload_N", "contact_angle_deg", "torque_Nm", "nondimensional_torque"], rows)
     if png:
         from .plots import plot_map
         plot_map(r, png)
     if json_out:
-        return emit_json(r)
+        return emit_json(r, stream_keys=("torque_Nm", "nondimensional_torque"))
     t = table(f"{r['joint']}: {betas.size} x {loads.size} torque map; optimum = min of T/(n_b P r_b) at each preload",
               "preload [N]", "optimum beta [deg]", "T/(n_b P r_b) at optimum", "T/(n_b P r_b) at nominal beta",
               "T at nominal beta [N*m]")

@@ -64,3 +64,17 @@ def write_csv(path: str | Path, header: list[str], rows) -> Path:
         for row in rows:
             w.writerow([f"{v:.10g}" if isinstance(v, float) else v for v in row])
     return atomic_write(path, _w)
+
+
+def write_csv_blocks(path: str | Path, header: list[str], blocks) -> Path:
+    """CSV from an iterator of 2-D float arrays (one row per line), written block by block.
+
+    Memory stays bounded by the largest block, whatever the total size.
+    """
+    import numpy as np
+
+    def _w(fh):
+        fh.write(",".join(header) + "\n")
+        for block in blocks:
+            np.savetxt(fh, np.atleast_2d(block), fmt="%.10g", delimiter=",")
+    return atomic_write(path, _w)

@@ -8,7 +8,6 @@ is collected. A plug-in is only ever executed because the user named its file.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import importlib.util
 import sys
 import traceback
@@ -33,6 +32,7 @@ def load_plugin_file(path: str | Path) -> list[Effect]:
         code = compile(text, str(p), "exec")
     except SyntaxError as exc:
         raise PluginError(f"{p}:{exc.lineno}: syntax error in plug-in: {exc.msg}") from None
+    import hashlib  # only when a plug-in is loaded (keeps CLI start-up lean)
     digest = hashlib.sha1(str(p.resolve()).encode()).hexdigest()[:10]
     modname = f"bearingtrade_plugin_{p.stem}_{digest}"
     spec = importlib.util.spec_from_loader(modname, loader=None)

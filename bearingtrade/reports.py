@@ -10,7 +10,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from . import friction, sweeps
+from . import friction
 from .config import INPUT_SPEC, Joint, model_warnings
 from .errors import BearingtradeError
 from .friction import NM_PER_OZIN
@@ -80,6 +80,7 @@ def torque_report(joint: Joint) -> dict[str, Any]:
 
 
 def _minimum_on_range(joint: Joint, betas: np.ndarray, nd_row: np.ndarray, preload: float) -> dict[str, Any]:
+    from . import sweeps
     i = int(np.nanargmin(nd_row))
     if 0 < i < betas.size - 1:
         o = sweeps.optimum_angle(joint, preload, lo=betas[i - 1], hi=betas[i + 1], samples=3)
@@ -91,6 +92,7 @@ def _minimum_on_range(joint: Joint, betas: np.ndarray, nd_row: np.ndarray, prelo
 
 
 def sweep_angle_report(joint: Joint, betas: np.ndarray, scales: Sequence[float]) -> dict[str, Any]:
+    from . import sweeps
     s = sweeps.sweep_angle(joint, betas, scales)
     curves = []
     for k, scale in enumerate(s["preload_scale"]):
@@ -105,6 +107,7 @@ def sweep_angle_report(joint: Joint, betas: np.ndarray, scales: Sequence[float])
 
 
 def sweep_preload_report(joint: Joint, preloads: np.ndarray) -> dict[str, Any]:
+    from . import sweeps
     s = sweeps.sweep_preload(joint, preloads)
     t = s["torque_Nm"]
     slope = (np.gradient(np.log(t), np.log(preloads)) if preloads.size > 1 and np.all(preloads > 0)
@@ -116,6 +119,7 @@ def sweep_preload_report(joint: Joint, preloads: np.ndarray) -> dict[str, Any]:
 
 
 def optimize_report(joint: Joint, scales: Sequence[float]) -> dict[str, Any]:
+    from . import sweeps
     nominal_beta = joint.inputs["contact_angle_deg"]
     optima = []
     for scale in scales:

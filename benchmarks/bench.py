@@ -99,12 +99,28 @@ def memory_case():
                     "chunk_points": sweeps.DEFAULT_CHUNK})
 
 
+def map_cli_case():
+    """Peak resident memory of the map command writing a 4e6-point CSV (outputs stream too)."""
+    import resource
+    import tempfile
+    exe = Path(sys.executable).with_name("bearingtrade")
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        subprocess.run([str(exe), "map", "--beta", "1:89:2000", "--preload", "1:10000:2000", "--csv",
+                        str(Path(tmp) / "map.csv")], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        secs = time.perf_counter() - t0
+    peak_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    results.append({"name": "map_cli_4e6_csv", "points": 4_000_000, "seconds": secs, "peak_MB": peak_kb / 1024,
+                    "target_MB": 500})
+
+
 def main():
     rates = [grid_case(100, "grid_1e4"), grid_case(316, "grid_1e5"), grid_case(1000, "grid_1e6")]
     scalar_case(rates[-1])
     startup_case()
     diagnose_case()
     memory_case()
+    map_cli_case()
     print(f"bearingtrade benchmark on {platform.node()} ({platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}, numpy {np.__version__})")
     print(f"{'case':<24}{'figure':>48}")
@@ -117,6 +133,8 @@ def main():
             fig = f"{r['seconds']:.3f} s = {r['ratio']:.2f}x 'import numpy' ({r['numpy_import_seconds']:.3f} s)"
         elif "rows" in r:
             fig = f"{r['rows']:,} rows, {r['candidates']} candidates: {r['seconds']:.2f} s"
+        elif r["name"] == "map_cli_4e6_csv":
+            fig = f"{r['seconds']:.1f} s, peak RSS {r['peak_MB']:.0f} MB (target < {r['target_MB']} MB)"
         else:
             fig = f"peak {r['peak_MB']:.0f} MB (target < {r['target_MB']} MB)"
         print(f"{r['name']:<24}{fig:>48}")

@@ -211,3 +211,12 @@ def test_fit_free_input_write_updates_config_value(tmp_path):
     back = run_json("torque", out)
     assert back["torque_Nm"] == pytest.approx(3.191e-3, rel=1e-3)  # now matches the 54.2 deg measurement
     assert "effects" not in out.read_text()
+
+
+def test_map_json_is_streamed_but_identical_to_library_values():
+    from bearingtrade import sweeps
+    from bearingtrade.config import load_joint
+    d = run_json("map", HINGE, "--beta", "2:88:17", "--preload", "0.01:5000:11")
+    m = sweeps.torque_map(load_joint(HINGE), np.linspace(2, 88, 17), np.linspace(0.01, 5000, 11))
+    assert np.array(d["torque_Nm"]) == pytest.approx(m["torque_Nm"], rel=1e-15)
+    assert np.array(d["nondimensional_torque"]).shape == (11, 17)
