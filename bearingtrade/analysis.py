@@ -75,6 +75,15 @@ class Problem:
                        for k in INPUT_KEYS}
         self.conditions = {k: np.broadcast_to(np.asarray(v, dtype=float), (self.n,)) for k, v in joint.conditions.items()}
         self.conditions.update(data.conditions)
+        #: things the user should know about how the data meet the model (printed as warnings)
+        self.notes: list[str] = []
+        for setting in joint.effects:
+            for need in setting.effect.needs:
+                if need not in self.conditions:
+                    neutral = CONDITIONS[need].neutral if need in CONDITIONS else None
+                    self.notes.append(f"effect {setting.name!r} needs condition {need!r}, which the data do not give: "
+                                      f"using its neutral value {neutral:g}" if neutral is not None else
+                                      f"effect {setting.name!r} needs condition {need!r}, which the data do not give")
         y = data.torque_Nm
         if error_model == "sigma":
             self.scale, self.known_scale = data.sigma_Nm, True

@@ -505,7 +505,10 @@ def _problem(config, data, plugin, error_model):
     d = read_measurements(data, joint)
     for n in d.notes:
         warn(f"{data}: {n}")
-    return Problem(joint, d, error_model)
+    prob = Problem(joint, d, error_model)
+    for n in prob.notes:
+        warn(f"{data}: {n}")
+    return prob
 
 
 @app.command()
