@@ -41,6 +41,21 @@ def _ozin_axis(ax):
     return sec
 
 
+def _residuals(error_model: str, measured, predicted, sigma=None):
+    """Residuals in the units of the error model, with their axis label.
+
+    relative: % of the measured torque; absolute: mN*m; sigma: in units of the given sigma.
+    Never divided by a fitted noise level, which is ~0 after an exact fit.
+    """
+    meas = np.asarray(measured, dtype=float)
+    res = meas - np.asarray(predicted, dtype=float)
+    if error_model == "sigma" and sigma is not None:
+        return res / np.asarray(sigma, dtype=float), "(measured - predicted) / sigma"
+    if error_model == "relative":
+        return 100 * res / meas, "(measured - predicted) / measured [%]"
+    return res * 1e3, "measured - predicted [mN*m]"
+
+
 def plot_sweep_angle(report: dict[str, Any], path) -> Path:
     plt = _plt()
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.4))
@@ -138,7 +153,8 @@ def plot_compare(report: dict[str, Any], path) -> Path:
         ax.set_yscale("log")
     ax.set_title(f"RMSE {report['metrics']['rmse_Nm']:.3g} N*m, bias {report['metrics']['bias_pct']:+.1f}%")
     ax.legend(fontsize=7)
-    resid = np.asarray(report["residual_standardized"])
+    resid, rlabel = _residuals(report["error_model"], report["measured_Nm"], report["predicted_Nm"],
+                               report["sigma_Nm"])
     for ax, col in zip(axes[1:], cols):
         x = np.asarray(report["columns"][col["column"]], dtype=float)
         ax.plot(x, resid, "o", ms=4, alpha=0.8)
@@ -148,9 +164,11 @@ def plot_compare(report: dict[str, Any], path) -> Path:
                      else f"vs {col['column']}", color="C3" if mark else "k")
         from .analysis import column_label
         ax.set_xlabel(column_label(col["column"]))
-        ax.set_ylabel(f"(measured - predicted) / sigma   [{report['error_model']} errors]")
+        ax.set_ylabel(rlabel)
     if not cols:
-        axes[1].text(0.5, 0.5, "no column varies", ha="center", transform=axes[1].transAxes)
+        axes[1].axis("off")
+        axes[1].text(0.5, 0.5, "no input or condition column varies:\nno residual trends to show",
+                     ha="center", va="center", transform=axes[1].transAxes)
     fig.suptitle(f"{report['joint']}: model vs measurements", fontweight="bold")
     return _save(fig, path)
 
@@ -158,7 +176,8 @@ def plot_compare(report: dict[str, Any], path) -> Path:
 def plot_fit(report: dict[str, Any], path) -> Path:
     plt = _plt()
     x_name = report["x_column"]
-    x = np.asarray(report["columns"][x_name], dtype=float) if x_name else np.arange(len(report["measured_Nm"]))
+    x = (np.asarray(report["columns"][x_name], dtype=float) if x_name
+         else np.arange(1, len(report["measured_Nm"]) + 1, dtype=float))
     order = np.argsort(x, kind="stable")
     meas = np.asarray(report["measured_Nm"])[order] * 1e3
     before = np.asarray(report["predicted_before_Nm"])[order] * 1e3
@@ -170,13 +189,18 @@ def plot_fit(report: dict[str, Any], path) -> Path:
     ax1.plot(xs, after, "C3.", ms=5, label=f"model after: {' + '.join(report['with'])} (RMSE {report['rmse_after_Nm']:.3g} N*m)")
     ax1.set_ylabel("torque [mN*m]")
     ax1.legend(fontsize=8)
-    w = np.asarray(report["sigma_Nm"])[order] * 1e3
-    ax2.plot(xs, (meas - before) / w, "C0o", ms=3, label="before")
-    ax2.plot(xs, (meas - after) / w, "C3o", ms=3, label="after")
+    sig = np.asarray(report["sigma_Nm"])[order] * 1e3
+    r_before, rlabel = _residuals(report["error_model"], meas, before, sig)
+    r_after, _ = _residuals(report["error_model"], meas, after, sig)
+    ax2.plot(xs, r_before, "C0o", ms=3, label="before")
+    ax2.plot(xs, r_after, "C3o", ms=3, label="after")
     ax2.axhline(0, color="k", lw=1)
-    ax2.set_ylabel(f"(measured - predicted) / sigma\n[{report['error_model']} errors]")
+    ax2.set_ylabel(rlabel)
     from .analysis import column_label
-    ax2.set_xlabel(column_label(x_name) if x_name else "row")
+    ax2.set_xlabel(column_label(x_name) if x_name else "data row")
+    if not x_name:
+        from matplotlib.ticker import MaxNLocator
+        ax2.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax2.legend(fontsize=8)
     fig.suptitle(f"{report['joint']}: fit of {', '.join(report['with'])}", fontweight="bold")
     return _save(fig, path)
