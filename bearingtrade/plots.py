@@ -199,8 +199,9 @@ def plot_fit(report: dict[str, Any], path) -> Path:
     from .analysis import column_label
     ax2.set_xlabel(column_label(x_name) if x_name else "data row")
     if not x_name:
-        from matplotlib.ticker import MaxNLocator
-        ax2.xaxis.set_major_locator(MaxNLocator(integer=True))
+        ax2.set_xlim(0.5, xs.size + 0.5)
+        if xs.size <= 20:
+            ax2.set_xticks(np.arange(1, xs.size + 1))
     ax2.legend(fontsize=8)
     fig.suptitle(f"{report['joint']}: fit of {', '.join(report['with'])}", fontweight="bold")
     return _save(fig, path)
