@@ -24,7 +24,7 @@ from typing import Any
 from .effects import CONDITIONS, Effect, EffectSetting
 from .errors import ConfigError
 from .plugins import build_registry
-from .model import HERTZ_MODELS
+from .model import HERTZ_MODELS, evaluate
 from .strip import KINEMATICS
 
 #: b / r_b above which the half-space assumption of Hertz theory is stretched (warning only).
@@ -112,7 +112,6 @@ class Joint:
 
     def evaluate(self, inputs: dict | None = None, conditions: dict | None = None, effects=None):
         """Evaluate the model for this joint, optionally with some inputs/conditions replaced."""
-        from .model import evaluate
         merged = dict(self.inputs)
         merged.update(inputs or {})
         conds = dict(self.conditions)

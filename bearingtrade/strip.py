@@ -74,10 +74,8 @@ def spin_parameter(ball_radius: ArrayLike, semi_major_axis: ArrayLike, conformit
     rb = np.asarray(ball_radius, dtype=float)
     ri = np.asarray(inner_contact_radius, dtype=float)
     ro = np.asarray(outer_contact_radius, dtype=float)
-    cos_b = np.cos(contact_angle)
-    inv_rei = 1.0 / rb + cos_b / (conformity * ri)
-    inv_reo = 1.0 / rb - cos_b / (conformity * ro)
-    eps = (rb * np.sin(contact_angle) / semi_major_axis) * (1.0 / ri + 1.0 / ro) / (inv_rei + inv_reo)
+    r_ei, r_eo = effective_radii(rb, conformity, contact_angle, ri, ro)
+    eps = (rb * np.sin(contact_angle) / semi_major_axis) * (1.0 / ri + 1.0 / ro) / (1.0 / r_ei + 1.0 / r_eo)
     if kinematics == "literal":
         eps = 0.5 * eps
     return np.abs(eps)

@@ -15,15 +15,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import Joint
-from .model import evaluate
 
 #: Largest grid evaluated in one piece; bigger grids are chunked (peak memory ~ 1 kB per point).
 DEFAULT_CHUNK = 200_000
 
 
 def _eval(joint: Joint, **inputs):
-    return evaluate(dict(joint.inputs, **inputs), effects=joint.effects, **joint.model_options,
-                    conditions=joint.conditions)
+    return joint.evaluate(inputs)
 
 
 def nondimensional_total(joint: Joint, beta_deg, preload_N):
