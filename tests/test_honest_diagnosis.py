@@ -304,9 +304,11 @@ def test_noise_floor_sources():
 
 
 def test_nothing_missing_with_replicates_is_within_noise_and_never_confident():
-    # a correct model on 20 data sets: lack of fit at alpha = 0.01 rarely fails; no moderate/high verdict
-    design = {"axial_preload_N": np.repeat(np.linspace(40, 300, 10), 3),
-              "temperature_C": np.repeat(np.tile([0.0, 20.0, 40.0, 60.0, 80.0], 2), 3)}
+    # a correct model on 20 data sets: lack of fit at alpha = 0.01 rarely fails; no moderate/high verdict.
+    # 12 settings x 3 readings: the F test on (12, 24) dof catches a model leaving 1.44x the noise 4 times
+    # in 5, strong enough to say "within noise" (10 settings x 3 gives 1.50x: just too weak).
+    design = {"axial_preload_N": np.repeat(np.linspace(40, 300, 12), 3),
+              "temperature_C": np.repeat(np.tile([0.0, 16.0, 32.0, 48.0, 64.0, 80.0], 2), 3)}
     within = 0
     for seed in SEEDS:
         y = noisy(true_torque(design), seed)
@@ -314,6 +316,88 @@ def test_nothing_missing_with_replicates_is_within_noise_and_never_confident():
         assert v["confidence"] in ("none", "low"), (seed, v["message"])
         within += v["kind"] == "within_noise"
     assert within >= 17, within
+
+
+# ----------------------------------------------------------------------------- a weak test
+
+def detects(test_dof, n):
+    from bearingtrade.fitting.noise import detectable_ratio
+    return detectable_ratio(test_dof, n)
+
+
+def test_detectable_misfit_matches_a_simulated_power():
+    # the stated figure: a model leaving R x the noise is rejected 80 % of the time. Simulate the F test on
+    # (4, 4) dof (4 settings x 2 readings) and the chi-square on 36 rows at that misfit.
+    from scipy import stats
+    rng = np.random.default_rng(1)
+    for dof, n in (((4, 4), 8), ((9, 9), 18), ((36,), 36)):
+        r = detects(dof, n)
+        lam = n * (r * r - 1)
+        if len(dof) == 1:
+            x = stats.ncx2.rvs(dof[0], lam, size=40_000, random_state=rng)
+            power = np.mean(x > stats.chi2.isf(0.01, dof[0]))
+        else:
+            x = stats.ncf.rvs(dof[0], dof[1], lam, size=40_000, random_state=rng)
+            power = np.mean(x > stats.f.isf(0.01, *dof))
+        assert abs(power - 0.8) < 0.01, (dof, power)
+    assert detects((4, 4), 8) == pytest.approx(3.598, rel=1e-3)
+    assert detects((36,), 36) == pytest.approx(1.405, rel=1e-3)
+    assert detects((10 ** 6,), 10 ** 6) < 1.01  # large data sets: a strong test
+    # more rows or more replicate dof: a stronger test
+    assert detects((20,), 20) > detects((40,), 40) > detects((80,), 80)
+    assert detects((9, 9), 18) > detects((9, 27), 36)
+
+
+STEP_DESIGNS = {  # few settings, two readings each: the only floor is a weak pure-error estimate
+    "4x2": np.repeat([60.0, 100.0, 140.0, 180.0], 2),
+    "9x2": np.repeat(np.linspace(40.0, 300.0, 9), 2),
+    "5x2": np.repeat(np.linspace(50.0, 250.0, 5), 2),
+}
+
+
+@pytest.mark.parametrize("design_name", sorted(STEP_DESIGNS))
+@pytest.mark.parametrize("step", [0.06, 0.12])
+def test_a_weak_replicate_floor_never_says_within_noise(design_name, step):
+    # a torque step above mid-range (outside the library), 2 % noise, replicates the only floor: the F test
+    # often passes on so few dof, but a pass from a test that weak must not read "within noise"
+    preload = STEP_DESIGNS[design_name]
+    design = {"axial_preload_N": preload}
+    cut = float(np.median(np.unique(preload)))
+    for seed in SEEDS:
+        y = noisy(true_torque(design), seed) * np.where(preload > cut, 1 + step, 1.0)
+        p = Problem(JOINT, dataset({**design, "torque_Nm": y}))
+        assert p.floor.source == "replicates"
+        v = diagnose(p)["verdict"]
+        assert not reassures(v), (seed, v["kind"], v["message"])
+        assert v["confidence"] != "high", (seed, v["message"])
+        a = compare(p)["agreement"]
+        assert a["kind"] != "within_noise" and "agrees with these data" not in a["message"], (seed, a)
+
+
+def test_a_weak_pass_on_clean_data_says_how_weak():
+    # nothing missing, 5 settings x 2: the test passes but could miss a model leaving 2.4x the noise
+    design = {"axial_preload_N": STEP_DESIGNS["5x2"]}
+    kinds = []
+    for seed in SEEDS:
+        p = Problem(JOINT, dataset({**design, "torque_Nm": noisy(true_torque(design), seed)}))
+        r = diagnose(p)
+        v = r["verdict"]
+        kinds.append(v["kind"])
+        assert not reassures(v) and v["confidence"] in ("none", "low")
+        fit_doc = r["baseline_fitness"]
+        assert fit_doc["weak"] is True and fit_doc["detects_rms_over_noise"] > 1.5
+        if v["kind"] == "not_detected":
+            assert "weak" in v["headline"] and f"{fit_doc['detects_rms_over_noise']:.2g} times the noise" in v["message"]
+    assert kinds.count("not_detected") >= 17, kinds
+
+
+def test_a_found_effect_on_a_weak_test_is_not_high_confidence():
+    # seal drag planted on 6 rows with a declared 2 %: named, but chi-square on 5 dof is a weak test
+    design = {"axial_preload_N": np.linspace(40.0, 300.0, 6)}
+    for seed in range(10):
+        y = noisy(true_torque(design), seed) + 1.2e-3
+        v = diagnose(Problem(JOINT, dataset({**design, "torque_Nm": y}), declared=declared_from_text("2%")))["verdict"]
+        assert v["confidence"] != "high", v["message"]
 
 
 def test_stated_sigma_too_small_is_itself_a_finding():

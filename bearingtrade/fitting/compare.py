@@ -2,7 +2,9 @@
 
 Words follow evidence: the report says the model *agrees within noise* only when a noise
 floor exists, the lack-of-fit test passes, no residual structure is significant and no row is
-an outlier. Without a floor it says the noise level is unknown and what would settle it.
+an outlier, and the test is strong enough to have caught a model leaving 1.5 times the noise
+(otherwise: ``not_detected``, "no misfit detected, but the test is weak"). Without a floor it
+says the noise level is unknown and what would settle it.
 """
 
 from __future__ import annotations
@@ -93,6 +95,11 @@ def agreement(problem: Problem, fitness, struct, outliers, unit_hint, rms_pct, r
     if not parts and fitness.passes is None:
         return {"kind": "untested", "message": f"The noise floor ({problem.floor.text}) allows no goodness-of-fit "
                                                f"test here: {fitness.text}. The model leaves {misfit}."}
+    if not parts and fitness.weak:
+        return {"kind": "not_detected",
+                "message": f"No misfit is detected ({problem.floor.source}: {fitness.text}, at alpha = "
+                           f"{LACK_OF_FIT_ALPHA:g}; no residual structure is significant), but {fitness.weakness}. "
+                           f"So it cannot be said that the model agrees within the noise: it leaves {misfit}."}
     if not parts:
         return {"kind": "within_noise",
                 "message": f"The model agrees with these data within their noise ({problem.floor.source}: "

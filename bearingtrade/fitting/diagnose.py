@@ -13,7 +13,10 @@ A name is not a verdict. The verdict also asks, of the named candidate's fit:
 * is a fitted parameter on its bound? are rows outliers? is the whole data set off by a unit factor?
 
 and only a candidate that passes all of them gets high confidence. "Agrees within noise" is said
-only when a noise floor exists and the model passes its lack-of-fit test with no structure left.
+only when a noise floor exists and the model passes its lack-of-fit test with no structure left,
+and that test is strong enough to have caught a model leaving 1.5 times the noise (4 times in 5;
+``noise.DETECT_RATIO``). A pass from a weaker test reads "no misfit detected, but the test is
+weak" (kind ``not_detected``), and a found effect whose test is weak is never high confidence.
 """
 
 from __future__ import annotations
@@ -398,8 +401,8 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
     few = problem.n < 3
     prefix = ""
     if c_hat > 1.0:
-        prefix = (f"The misfit exceeds the stated noise (chi^2/dof = {c_hat:.3g} for the best model), so every BIC "
-                  f"difference here is divided by that factor. ")
+        prefix = (f"The best model's chi^2/dof is {c_hat:.3g}, above 1, so every BIC difference here is divided by "
+                  f"that factor (a stated noise that is too small cannot inflate the evidence). ")
     if robust_info is not None:
         if robust_info["lines"]:
             prefix += (f"{len(robust_info['lines'])} row(s) (lines {', '.join(map(str, robust_info['lines'][:8]))}) "
@@ -443,7 +446,15 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
         if floor.exists and null.fitness.passes:
             if problem.outliers(null.predicted)["rows"]:
                 return out("outliers", "none", "outliers",
-                           lead + f"Apart from outlier rows the model's misfit is at the noise ({null.fitness.text}).")
+                           lead + (f"Apart from outlier rows no misfit is detected ({null.fitness.text}), but "
+                                   f"{null.fitness.weakness}." if null.fitness.weak else
+                                   f"Apart from outlier rows the model's misfit is at the noise ({null.fitness.text})."))
+            if null.fitness.weak:
+                return out("not_detected", "none", "no misfit detected, but the test is weak",
+                           lead + f"No misfit is detected ({null.fitness.text}; noise floor: {floor.text}) and no "
+                           f"residual structure is significant ({len(s_null.findings)} tests, family-wise alpha "
+                           f"{s_null.family_alpha:g}), but {null.fitness.weakness}. So it cannot be said that the "
+                           f"model agrees within the noise: it leaves an unexplained {rms}.")
             return out("within_noise", "none", "agrees within noise",
                        lead + f"The model's misfit is at the noise ({null.fitness.text}; noise floor: {floor.text}) "
                        f"and no residual structure is significant "
@@ -547,6 +558,9 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
                                 f"vs {(cv_null if cv_null is not None else null.rmse_Nm):.3g} without it)")
     if problem.outliers(best.predicted)["rows"]:
         reasons_not_high.append("some rows are outliers of its fit")
+    if floor.exists and best.fitness.passes and best.fitness.weak:
+        reasons_not_high.append(f"its lack-of-fit test is weak (it catches a fit that leaves "
+                                f"{best.fitness.detects_ratio:.2g} times the noise only {noise_mod.DETECT_POWER:.0%} of the time)")
     conf = "moderate" if reasons_not_high else "high"
     if floor.exists:
         reach = (f" Its fit reaches the noise ({best.fitness.text}; noise floor: {floor.source}) and leaves no "
@@ -569,6 +583,8 @@ def _baseline_clause(problem: Problem, null: FitResult, s_null, rms: str) -> str
         return f"The model leaves {rms} and {_structure_text(s_null)}."
     if problem.floor.exists and null.fitness.passes is False:
         return _unexplained_misfit(problem, null)
+    if problem.floor.exists and null.fitness.passes and null.fitness.weak:
+        return f"No misfit is detected ({null.fitness.text}), but {null.fitness.weakness}; it leaves {rms}."
     if problem.floor.exists and null.fitness.passes:
         return f"The model's misfit is at the noise ({null.fitness.text})."
     return f"The model leaves {rms}; the noise level is unknown ({SETTLE_NOISE})."

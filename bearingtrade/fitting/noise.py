@@ -23,6 +23,15 @@ Lack of fit: against a known sigma, ``chi^2 = sum(r_i^2)`` on ``n - k`` degrees 
 replicates, the pure-error F test ``F = (SS_lof/(m - k)) / (SS_pe/(n - m))`` with ``m`` distinct
 settings. A model fails at :data:`LACK_OF_FIT_ALPHA` = 0.01: a correct model fails one data set in
 a hundred, so on 20 data sets it fails none with probability 0.82 and at most one with 0.98.
+
+A pass is only as good as the test's power. Few rows, or few replicate degrees of freedom, make
+a test that passes a model missing by far more than the noise (4 settings x 2 readings: a misfit
+of 3.6 times the noise passes one time in five). Each :class:`Fitness` therefore states the
+misfit it *detects*: the rms residual, in units of the noise, that it rejects with probability
+:data:`DETECT_POWER` (noncentral chi-square or F; Cohen, *Statistical Power Analysis*, 1988,
+ch. 8-9). "Agrees within noise" needs that figure at or below :data:`DETECT_RATIO` = 1.5, the
+level this project calls a false reassurance (a model leaving 1.5 times the noise); otherwise a
+pass reads "no misfit detected, but the test is weak", with the figure.
 """
 
 from __future__ import annotations
@@ -36,10 +45,14 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..model.joint import DeclaredNoise
-from ..units import NM_PER_LBFIN, NM_PER_OZIN
+from ..units import NM_PER_LBFIN, NM_PER_OZIN, torque_magnitude_error
 
 #: Significance level of every lack-of-fit test (chi-square or pure-error F).
 LACK_OF_FIT_ALPHA = 0.01
+#: Power at which a lack-of-fit test's detectable misfit is stated (4 times in 5).
+DETECT_POWER = 0.8
+#: A pass says "within noise" only if the test detects, at DETECT_POWER, a model leaving this many times the noise.
+DETECT_RATIO = 1.5
 #: Family-wise level for flagging outlier rows (Bonferroni over the rows, normal tails).
 OUTLIER_FAMILY_ALPHA = 0.05
 #: Smallest outlier threshold, in robust standard deviations, whatever the number of rows.
@@ -76,9 +89,10 @@ _SIGMA_PART = re.compile(r"^\s*([0-9.eE+-]+)\s*(%|nm|n\*m|ozin|oz-in|deg)?\s*$",
 def declared_from_text(text: str) -> DeclaredNoise:
     """Parse ``--sigma``: comma-separated parts ``2%``, ``1e-5`` or ``1e-5Nm``, ``0.01ozin``, ``0.5deg``."""
     values = {"absolute_Nm": 0.0, "relative": 0.0, "angle_deg": 0.0}
+    seen: set[str] = set()
     for part in text.split(","):
         if not part.strip():
-            continue
+            raise ConfigError(f"--sigma {text!r}: an empty part; give e.g. 2% or 2%,1e-5Nm")
         m = _SIGMA_PART.match(part)
         try:
             v = float(m.group(1)) if m else math.nan
@@ -88,6 +102,15 @@ def declared_from_text(text: str) -> DeclaredNoise:
             raise ConfigError(f"--sigma {text!r}: {part.strip()!r} is not an uncertainty; give e.g. 2% (of reading), "
                               f"1e-5Nm, 0.01ozin or 0.5deg (breakaway angle), comma-separated")
         unit = (m.group(2) or "nm").lower()
+        kind = {"%": "relative", "deg": "angle"}.get(unit, "absolute")
+        if kind in seen and kind != "absolute":
+            raise ConfigError(f"--sigma {text!r}: two {kind} uncertainties; give one (absolute parts combine "
+                              f"in quadrature)")
+        seen.add(kind)
+        if kind == "absolute" and v > 0:
+            bad = torque_magnitude_error(v * (NM_PER_OZIN if "oz" in unit else 1.0), allow_zero=False)
+            if bad is not None:
+                raise ConfigError(f"--sigma {text!r}: {part.strip()!r}: {bad[1]}")
         if unit == "%":
             if v >= 100:
                 raise ConfigError(f"--sigma {text!r}: a relative uncertainty must be below 100 %")
@@ -283,11 +306,67 @@ class Fitness:
     passes: bool | None
     ratio_to_noise: float | None
     text: str
+    #: rms residual over the noise that this test rejects with probability DETECT_POWER (None: no test).
+    detects_ratio: float | None = None
+
+    @property
+    def weak(self) -> bool:
+        """A pass from this test cannot say "within noise": it misses models leaving DETECT_RATIO x the noise."""
+        return self.detects_ratio is not None and self.detects_ratio > DETECT_RATIO
+
+    @property
+    def agrees(self) -> bool:
+        """The test passes and is strong enough to say "within noise"."""
+        return bool(self.passes) and not self.weak
+
+    @property
+    def weakness(self) -> str:
+        """The sentence that says how weak a passing test is ("" when it is not weak)."""
+        if not self.weak:
+            return ""
+        return (f"this test is weak: it catches a model that leaves {self.detects_ratio:.2g} times the noise only "
+                f"{DETECT_POWER:.0%} of the time (it needs {DETECT_RATIO:g} times or less to say \"within noise\"), "
+                f"so a real misfit may be hiding; more rows, or more repeated settings, would settle it")
 
     def to_dict(self) -> dict[str, Any]:
         return {"test": self.test, "statistic": self.statistic, "dof": list(self.dof) if self.dof else None,
                 "p_value": self.p_value, "passes": self.passes, "rms_over_noise": self.ratio_to_noise,
-                "alpha": LACK_OF_FIT_ALPHA, "text": self.text}
+                "alpha": LACK_OF_FIT_ALPHA, "detects_rms_over_noise": self.detects_ratio,
+                "detect_power": DETECT_POWER, "weak": self.weak, "text": self.text}
+
+
+def detectable_ratio(dof: tuple[int, ...], n: int) -> float:
+    """The rms residual over the noise that a lack-of-fit test rejects with probability :data:`DETECT_POWER`.
+
+    Parameters
+    ----------
+    dof : tuple of int
+        ``(n - k,)`` for the chi-square test against a known sigma; ``(m - k, n - m)`` for the
+        pure-error F test.
+    n : int
+        Rows in the fit [-]. A model off by ``d`` noise sd (rms over the rows) gives a
+        noncentrality ``lambda = n d^2``; its residual is then ``sqrt(1 + d^2)`` times the noise.
+
+    Returns
+    -------
+    float
+        ``sqrt(1 + lambda_80/n)`` [-], where ``lambda_80`` is the noncentrality at which the test
+        at :data:`LACK_OF_FIT_ALPHA` has power :data:`DETECT_POWER` (``scipy.special.chndtrinc``
+        / ``ncfdtrinc``). A misfit absorbed by the ``k`` fitted parameters is not counted, so
+        this is an optimistic (small) figure.
+    """
+    from scipy import special
+    miss = 1.0 - DETECT_POWER
+    with np.errstate(all="ignore"):
+        if len(dof) == 1:
+            crit = float(special.chdtri(dof[0], LACK_OF_FIT_ALPHA))
+            lam = float(special.chndtrinc(crit, dof[0], miss))
+        else:
+            crit = float(special.fdtri(dof[0], dof[1], 1.0 - LACK_OF_FIT_ALPHA))
+            lam = float(special.ncfdtrinc(dof[0], dof[1], miss, crit))
+    if not math.isfinite(lam) or lam < 0:
+        return math.inf
+    return math.sqrt(1.0 + lam / max(n, 1))
 
 
 def _p_eq(p: float) -> str:
@@ -312,7 +391,7 @@ def lack_of_fit(rss: float, n: int, k: int, floor: NoiseFloor) -> Fitness:
         p = float(special.chdtrc(dof, rss))
         ratio = math.sqrt(rss / dof)
         return Fitness("chi2", float(rss), (dof,), p, p >= LACK_OF_FIT_ALPHA, ratio,
-                       f"chi^2 = {rss:.4g} on {dof} dof, p {_p_eq(p)}")
+                       f"chi^2 = {rss:.4g} on {dof} dof, p {_p_eq(p)}", detectable_ratio((dof,), n))
     pe = floor.pure
     if pe is None or pe.dof <= 0:
         return Fitness(None, None, None, None, None, None, "no noise floor: no goodness-of-fit test")
@@ -327,7 +406,8 @@ def lack_of_fit(rss: float, n: int, k: int, floor: NoiseFloor) -> Fitness:
     p = float(special.fdtrc(dof_lof, pe.dof, f_stat))
     ratio = math.sqrt((rss / max(n - k, 1)) / (pe.ss / pe.dof))
     return Fitness("pure_error_F", float(f_stat), (dof_lof, pe.dof), p, p >= LACK_OF_FIT_ALPHA, ratio,
-                   f"lack-of-fit F = {f_stat:.3g} on ({dof_lof}, {pe.dof}) dof, p {_p_eq(p)}")
+                   f"lack-of-fit F = {f_stat:.3g} on ({dof_lof}, {pe.dof}) dof, p {_p_eq(p)}",
+                   detectable_ratio((dof_lof, pe.dof), n))
 
 
 # ----------------------------------------------------------------------------- scale and outliers

@@ -214,7 +214,8 @@ def plot_compare(report: dict[str, Any], path) -> Path:
                      ha="center", va="center", transform=axes[1].transAxes)
     a = report["agreement"]
     head = {"within_noise": "agrees within noise", "disagrees": "does not agree within noise",
-            "noise_unknown": "noise unknown", "scale_mismatch": "check units", "untested": "fit untested"}[a["kind"]]
+            "noise_unknown": "noise unknown", "scale_mismatch": "check units", "untested": "fit untested",
+            "not_detected": "no misfit detected (weak test)"}[a["kind"]]
     fig.suptitle(f"{report['joint']}: model vs measurements: {head}", fontweight="bold")
     fig.text(0.01, 0.005, f"error bars: {report['sigma_label']}; noise floor: {report['noise']['source']}",
              fontsize=7, color="0.3", va="bottom")
