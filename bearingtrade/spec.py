@@ -172,6 +172,9 @@ FREE_INPUTS: dict[str, tuple[tuple[float, float], float]] = {
 
 #: Measured breakaway angles lie in (0, 90] deg (Eq. 41 gives sin(theta) <= 1).
 BREAKAWAY_RANGE_DEG = (0.0, 90.0)
+#: The preload an input effect leaves when it takes the whole preload away (thermal_preload clamps to
+#: it) [N]: the lowest computable preload. Points at or below it are flagged ``preload_lost``.
+PRELOAD_FLOOR_N = 1e-9
 
 
 def breakaway_angle_error(value: float) -> str | None:

@@ -210,7 +210,61 @@ ISSUE10_CASES = [
 ]
 ISSUE10_CASES = [(i, f, a, 2, m) for i, f, a, m in ISSUE10_CASES]
 
-ALL = TOML_CASES + CSV_CASES + PLUGIN_CASES + OPTION_CASES + ISSUE10_CASES
+# Held-out probe of this round (a fault hunt over every command): values no rig or tolerance can have, options
+# that another option would have silently overridden, and corrupt [fit] records.
+DRIVE = "[drive]\ntravel_deg = [0, 90]\n"
+FIT_SEAL = ('[effects.seal_drag]\ntorque_Nm = 1e-4\n[fit]\nparameters = ["seal_drag.torque_Nm"]\nvalues = [1e-4]\n'
+            'covariance = [[4e-10]]\n')
+TRACE = "time_s,angle_deg,torque_Nm\n0,0,{t}\n0.1,1,{t}\n0.2,0,-{t}\n0.3,1,{t}\n"
+HELDOUT_CASES = [
+    ("lognormal-sigma-log-800", {"j.toml": '[uncertainty]\nhysteresis_loss_factor = {dist = "lognormal", sigma_log = 800}\n'},
+     ["uncertainty", "{dir}/j.toml", "-n", "256", "--csv", "{dir}/o.csv"], ["sigma_log", "widest"]),
+    ("lognormal-gsd-1e6", {"j.toml": '[uncertainty]\nsliding_mu = {dist = "lognormal", gsd = 1e6}\n'},
+     ["uncertainty", "{dir}/j.toml", "-n", "256"], ["gsd", "widest"]),
+    ("declared-sigma-1e300", {"j.toml": "[measurement]\ntorque_sigma_Nm = 1e300\n", "d.csv": GOOD_CSV},
+     ["compare", "{dir}/j.toml", "{dir}/d.csv", "--csv", "{dir}/o.csv"], ["torque_sigma_Nm", "1e-12"]),
+    ("declared-sigma-zero", {"j.toml": "[measurement]\ntorque_sigma_pct = 0\n", "d.csv": GOOD_CSV},
+     ["compare", "{dir}/j.toml", "{dir}/d.csv"], ["torque_sigma_pct", "leave the key out"]),
+    ("option-sigma-1e300", {"d.csv": GOOD_CSV}, ["fit", HINGE, "{dir}/d.csv", "--with", "seal_drag", "--sigma", "1e300Nm"],
+     ["--sigma", "1e-12"]),
+    ("option-sigma-two-relative", {"d.csv": GOOD_CSV}, ["compare", HINGE, "{dir}/d.csv", "--sigma", "3%,2%"],
+     ["two relative"]),
+    ("seed-negative", {}, ["uncertainty", HINGE, "-n", "256", "--seed", "-1", "--csv", "{dir}/o.csv"], ["--seed"]),
+    ("csv-torque-1e-300", {"d.csv": "axial_preload_N,torque_Nm\n50,1e-300\n110,2e-300\n"},
+     ["diagnose", HINGE, "{dir}/d.csv", "--png", "{dir}/o.png"], ["line 2", "torque_Nm", "check the unit"]),
+    ("csv-sigma-1e-300", {"d.csv": "axial_preload_N,torque_Nm,torque_sigma_Nm\n50,1e-3,1e-300\n110,3e-3,1e-300\n"},
+     ["diagnose", HINGE, "{dir}/d.csv"], ["line 2", "torque_sigma_Nm"]),
+    ("trace-torque-4e-298", {"t.csv": TRACE.format(t="4e-298")}, ["loop", HINGE, "{dir}/t.csv", "--png", "{dir}/o.png"],
+     ["largest torque", "check the unit"]),
+    ("trace-time-step-5e-303", {"t.csv": "time_s,angle_deg,torque_Nm\n0,0,1e-3\n5e-303,0.5,1e-3\n1e-302,1,-1e-3\n"},
+     ["fit", HINGE, "{dir}/t.csv", "--with", "dahl"], ["time_s advances", "1e-09"]),
+    ("margin-available-1e308", {"j.toml": DRIVE + "available = 1e308\n"}, ["margin", "{dir}/j.toml", "--png", "{dir}/o.png"],
+     ["j.toml", "available", "1e+06"]),
+    ("margin-inertia-1e200", {"j.toml": DRIVE + "available = 0.1\ninertia_kgm2 = 1e200\nangular_acceleration_rad_s2 = 1\n"},
+     ["margin", "{dir}/j.toml"], ["j.toml", "inertia_kgm2", "1e+06"]),
+    ("margin-factor-1e308", {"j.toml": DRIVE + "available = 0.1\n[drive.factors.analysis]\nvariable = 1e308\n"},
+     ["margin", "{dir}/j.toml"], ["j.toml", "[drive.factors.analysis] variable", "100"]),
+    ("margin-factor-source-typo", {"j.toml": DRIVE + "available = 0.1\n[drive.factors.analysys]\nvariable = 2\n"},
+     ["margin", "{dir}/j.toml"], ["analysys", "analysis"]),
+    ("margin-percentile-too-deep", {"j.toml": DRIVE + "available = 0.1\n[uncertainty]\nsliding_mu = \"10%\"\n"},
+     ["margin", "{dir}/j.toml", "--percentile", "99.99999"], ["--percentile", "99.999", "--draws"]),
+    ("values-with-from", {}, ["sweep-preload", HINGE, "--values", "110", "--from", "10", "--csv", "{dir}/o.csv"],
+     ["--values", "--from", "one or the other"]),
+    ("values-empty-item", {}, ["sweep-preload", HINGE, "--values", "50,,110"], ["empty item"]),
+    ("simulate-angles-with-amplitude", {"a.csv": "time_s,angle_deg\n0,0\n0.1,1\n0.2,0\n0.3,1\n"},
+     ["simulate", HINGE, "--angles", "{dir}/a.csv", "--amplitude", "5", "--csv", "{dir}/o.csv"], ["--angles", "--amplitude"]),
+    ("simulate-amplitude-1e-300", {}, ["simulate", HINGE, "--amplitude", "1e-300"], ["--amplitude", "1e-07"]),
+    ("fit-record-negative-stderr", {"j.toml": FIT_SEAL + "stderr = [-2e-5]\n"}, ["torque", "{dir}/j.toml"],
+     ["[fit] stderr", "> 0"]),
+    ("fit-record-zero-stderr", {"j.toml": FIT_SEAL + "stderr = [0.0]\n"}, ["torque", "{dir}/j.toml"], ["[fit] stderr"]),
+    ("fit-record-negative-rows", {"j.toml": FIT_SEAL + "stderr = [2e-5]\nrows = -3\n"}, ["torque", "{dir}/j.toml"],
+     ["[fit] rows"]),
+    ("set-effect-param-names-set", {"j.toml": "[effects.seal_drag]\ntorque_Nm = 1e-4\n"},
+     ["torque", "{dir}/j.toml", "--set", "effects.seal_drag.torque_Nm=-1"], ["--set [effects.seal_drag] torque_Nm"]),
+]
+HELDOUT_CASES = [(i, f, a, 2, m) for i, f, a, m in HELDOUT_CASES]
+
+ALL = TOML_CASES + CSV_CASES + PLUGIN_CASES + OPTION_CASES + ISSUE10_CASES + HELDOUT_CASES
 
 
 def test_corpus_is_large_enough():

@@ -533,7 +533,16 @@ def test_measurement_table_in_toml(tmp_path):
     neg = tmp_path / "n.toml"
     neg.write_text("[measurement]\nbreakaway_sigma_deg = -1\n")
     res, _ = cli("compare", neg, SYNTH)
-    assert res.exit_code == 2 and ">= 0" in res.stderr
+    assert res.exit_code == 2 and "must be > 0" in res.stderr
+    # zero declares nothing (not silently "undeclared"), and a torque no rig measures is a unit slip
+    for text, needle in (("torque_sigma_pct = 0", "leave the key out"), ("torque_sigma_Nm = 1e300", "1e-12 to 1e+06"),
+                         ("torque_sigma_Nm = 1e-300", "check the unit"), ("breakaway_sigma_deg = 1000", "below 90")):
+        neg.write_text(f"[measurement]\n{text}\n")
+        res, _ = cli("compare", neg, SYNTH)
+        assert res.exit_code == 2 and needle in res.stderr and "Traceback" not in res.stderr, (text, res.stderr)
+    for sigma, needle in (("1e300Nm", "outside the torques"), ("3%,2%", "two relative"), ("2%,,1e-5", "empty part")):
+        res, _ = cli("compare", HINGE, SYNTH, "--sigma", sigma)
+        assert res.exit_code == 2 and needle in res.stderr, (sigma, res.stderr)
 
 
 def test_cli_rows_csv_has_one_sign(tmp_path):

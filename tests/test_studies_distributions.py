@@ -128,7 +128,7 @@ def test_temperature_range_is_uniform_and_checked():
     ({"dist": "lognormal", "gsd": 0.9}, "geometric sd must be > 1"),
     ({"dist": "lognormal", "sigma_log": 0.1, "cv": 0.1}, "exactly one"),
     ({"dist": "lognormal", "median": -1.0, "sigma_log": 0.1}, "median > 0"),
-    ({"dist": "normal", "mean": -100.0, "sd": 1.0}, r"lies entirely outside the valid range \(0, inf\)"),
+    ({"dist": "normal", "mean": -100.0, "sd": 1.0}, r"lies entirely outside the valid range \(0, 1e\+09\]"),
     ({"dist": "uniform", "low": -5.0, "high": -1.0}, "entirely outside"),
     ({"dist": "normal", "sd": 1.0, "min": 5.0, "max": 1.0}, "min = 5 must be < max = 1"),
     ("ten percent", "give a percentage"),

@@ -154,7 +154,7 @@ def test_tail_percentile_from_too_few_draws_is_flagged():
     assert {r["percent"]: r for r in U.summarize(y)["percentiles"]}[99.865]["flag"] is None
     tiny = U.summarize(y[:100])
     row = tiny["percentiles"][0]
-    assert row["ci_low"] is None and "open end" in row["flag"] and all_finite(tiny)
+    assert row["ci_low"] is None and "left open" in row["flag"] and all_finite(tiny)
 
 
 def test_failed_draws_are_counted_and_excluded_never_averaged():
@@ -319,3 +319,55 @@ def test_temperature_range_and_fitted_effect_parameter_through_the_model():
         f = out["preload_N"]
         assert f.mean() == pytest.approx(110.0, abs=4 * sd / 64)
         assert f.std() == pytest.approx(sd, rel=4 * 0.02)
+
+
+# ----------------------------------------------------------------------------- held-out faults
+
+def test_few_draws_give_intervals_that_hold_their_estimate_and_have_width():
+    # 2 to 9 draws: every percentile's interval holds the percentile itself, and the sd's interval is never
+    # zero-width (two draws used to give [sd, sd], since their fourth moment is exactly s^4)
+    rng = np.random.default_rng(3)
+    for n in range(2, 10):
+        for _ in range(20):
+            y = rng.lognormal(0.0, 0.3, n)
+            r = U.summarize(y, unit="N*m")
+            lo, hi = r["sd_ci"]
+            assert hi - lo > 0.2 * r["sd"], (n, r["sd_ci"], r["sd"])
+            for p in r["percentiles"]:
+                assert p["ci_low"] is None or p["ci_low"] <= p["value"], (n, p)
+                assert p["ci_high"] is None or p["value"] <= p["ci_high"], (n, p)
+
+
+def test_truncation_uses_the_models_computable_range():
+    # the hysteresis loss factor computes only up to 1 (a whole cycle's energy): a wide lognormal is cut there
+    d = D.parse_distribution("hysteresis_loss_factor", {"dist": "lognormal", "sigma_log": 2.5}, 5e-4,
+                             D.input_range("hysteresis_loss_factor"))
+    assert D.input_range("hysteresis_loss_factor").high == 1.0
+    assert float(d.ppf(np.array([1.0 - 1e-12]))[0]) <= 1.0
+    with pytest.raises(ConfigError, match="sigma_log = 3"):
+        D.parse_distribution("sliding_mu", {"dist": "lognormal", "cv": 1e4}, 0.3, D.input_range("sliding_mu"))
+
+
+def test_impossible_bearings_and_lost_preload_are_named_in_the_warnings(tmp_path):
+    from bearingtrade.reporting.studies import uncertainty_report
+    from bearingtrade.io.config import apply_overrides, joint_from_dict
+    # a groove tolerance wider than the groove-ball gap: the dropped draws are named as impossible bearings
+    j = joint_from_dict({"uncertainty": {"groove_radius_m": 1e-3}})
+    r, _ = uncertainty_report(j, 4096, "sobol", 0)
+    w = " ".join(r["warnings"])
+    assert "impossible bearing" in w and "groove radius not larger than the ball radius" in w
+    share = r["torque"]["n_failed"] / r["torque"]["n_draws"]
+    assert 0.3 < share < 0.55 and f"({100 * share:.3g} %)" in w
+    # thermal preload that removes the whole preload in the cold half of a temperature range
+    doc = {"effects": {"thermal_preload": {"slope_N_per_K": 3.0}}, "conditions": {"temperature_C": [-40.0, 80.0]}}
+    r, _ = uncertainty_report(joint_from_dict(doc), 4096, "sobol", 0)
+    w = " ".join(r["warnings"])
+    assert "lose the whole preload" in w
+    # the cold end: 110 N + 3 N/K (T - 20) <= 0 below -16.7 degC, 19.4 % of a uniform range -40..80
+    lost = float(w.split(" draws (")[1].split(" %")[0]) if "draws (" in w else None
+    assert lost is not None and abs(lost - 19.4) < 1.0, w
+    # and a single evaluation flags it per point
+    from bearingtrade.model.checks import point_flags
+    cold = joint_from_dict(apply_overrides(doc, ["conditions.temperature_C=-40"])[0])
+    ev = cold.evaluate()
+    assert bool(point_flags(ev, cold.inputs["ball_radius_m"])["preload_lost"])

@@ -24,7 +24,7 @@ import sys
 import traceback
 import warnings
 from pathlib import Path
-from typing import Annotated, Any, Callable, Iterable, Optional
+from typing import Annotated, Any, Callable, Iterable, Optional, Sequence
 
 import numpy as np
 import typer
@@ -239,8 +239,12 @@ def sci(x, n: int = 4) -> str:
 
 def parse_floats(text: str, name: str, positive: bool = True, limit: float | None = None) -> list[float]:
     """A comma-separated list of finite numbers (``> 0`` when ``positive``, at most ``limit``)."""
+    items = text.replace(";", ",").split(",")
+    if len(items) > 1 and any(not v.strip() for v in items):
+        raise typer.BadParameter(f"{text!r}: an empty item (two commas, or one at an end); give numbers separated "
+                                 f"by single commas", param_hint=name)
     try:
-        vals = [float(v) for v in text.replace(";", ",").split(",") if v.strip()]
+        vals = [float(v) for v in items if v.strip()]
     except ValueError:
         raise typer.BadParameter(f"{text!r} is not a comma-separated list of numbers", param_hint=name) from None
     if not vals:
@@ -251,6 +255,27 @@ def parse_floats(text: str, name: str, positive: bool = True, limit: float | Non
     if limit is not None and any(abs(v) > limit for v in vals):
         raise typer.BadParameter(f"{text!r}: every value must lie in (0, {limit:g}]", param_hint=name)
     return vals
+
+
+def given_options(*params: str) -> list[str]:
+    """The options among ``params`` (function parameter names) that the command line gave, as their flags."""
+    import click
+    from click.core import ParameterSource
+    ctx = click.get_current_context(silent=True)
+    if ctx is None:
+        return []
+    flags = {p.name: p.opts[0] for p in ctx.command.params}
+    return [flags.get(p, p) for p in params
+            if ctx.get_parameter_source(p) in (ParameterSource.COMMANDLINE, ParameterSource.ENVIRONMENT)]
+
+
+def exclusive(chosen: str, others: Sequence[str], *params: str) -> None:
+    """Refuse options that ``chosen`` replaces (they would be ignored silently)."""
+    clash = given_options(*params)
+    if clash:
+        raise typer.BadParameter(f"{chosen} replaces {', '.join(others)}, but {', '.join(clash)} "
+                                 f"{'was' if len(clash) == 1 else 'were'} given too; give one or the other",
+                                 param_hint=chosen)
 
 
 def linspace_checked(lo: float, hi: float, steps: int, name: str, *, positive: bool = False):

@@ -18,12 +18,12 @@ from .render import Column
 #: Exit status of ``margin --require`` when TM < 0 (0 success, 1 internal error, 2 bad input are taken).
 EXIT_MARGIN_FAILED = 3
 #: Caps that keep a run inside memory (a draw holds ~10 arrays of 8 bytes per input and output).
-MAX_DRAWS = 2 ** 22
+MAX_DRAWS = 2 ** 22  # = reporting.studies.MAX_MARGIN_DRAWS
 MAX_SOBOL_BASE = 2 ** 18
 
 MethodOpt = Annotated[str, typer.Option("--method", help="Sampling: sobol (scrambled Sobol' points), lhs (Latin "
                                         "hypercube) or random.")]
-SeedOpt = Annotated[int, typer.Option("--seed", help="Seed of the draws (the same seed gives the same numbers; "
+SeedOpt = Annotated[int, typer.Option("--seed", min=0, help="Seed of the draws (the same seed gives the same numbers; "
                                       "change it to see the sampling spread).")]
 
 
@@ -114,7 +114,7 @@ def uncertainty(config: ConfigArg = None,
     rows = [["nominal (no uncertainty)", sci(r["nominal"]["torque_Nm"]), "", ""],
             ["mean", sci(t["mean"]), _interval(*t["mean_ci"]), ""],
             ["sd", sci(t["sd"]), _interval(*t["sd_ci"]), ""]]
-    rows += [[f"P{p['percent']:g}", sci(p["value"]), _interval(p["ci_low"], p["ci_high"]), p["flag"] or ""]
+    rows += [[f"P{p['percent']:.10g}", sci(p["value"]), _interval(p["ci_low"], p["ci_high"]), p["flag"] or ""]
              for p in t["percentiles"]]
     cols = [Column("statistic", numeric=False, key=True), Column("torque", "N*m"), Column("95 % interval", "N*m"),
             Column("flag", numeric=False)]
@@ -128,7 +128,7 @@ def uncertainty(config: ConfigArg = None,
     cond = f" ({b['mean_note']})" if b["mean_note"] else ""
     rows = [["nominal (no uncertainty)", deg(r["nominal"]["breakaway_deg"]), "", ""],
             ["mean" + cond, deg(b["mean_deg"]), "", ""], ["sd" + cond, deg(b["sd_deg"]), "", ""]]
-    rows += [[f"P{p['percent']:g}", deg(p["value_deg"]),
+    rows += [[f"P{p['percent']:.10g}", deg(p["value_deg"]),
               _interval(p["ci_low_deg"], p["ci_high_deg"], lambda x: sig(x, 4)) if p["value_deg"] is not None else "",
               p["flag"] or ""] for p in b["percentiles"]]
     _show_flagged(con, "Breakaway angle, asin(T / (r_cg m_j g)) (Eq. 41)",
@@ -236,7 +236,7 @@ def _print_margin(r: dict, png) -> None:
     m = r["margin"]
     b = r["bearing"]
     if b["per_temperature"]:
-        show(con, f"{r['joint']}: bearing friction at P{b['percentile']:g} over the temperature range",
+        show(con, f"{r['joint']}: bearing friction at P{b['percentile']:.10g} over the temperature range",
              [Column("temperature", "degC", key=True), Column("friction", "N*m"), Column("95 % interval", "N*m"),
               Column("flag", numeric=False)],
              [[sig(row["temperature_C"]), sci(row["torque_Nm"]), _interval(row["ci_low_Nm"], row["ci_high_Nm"]),

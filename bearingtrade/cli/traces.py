@@ -14,7 +14,11 @@ from typing import Annotated, Optional
 import typer
 
 from .common import (ConfigArg, CsvOpt, DecimalOpt, DelimiterOpt, JsonOpt, PluginOpt, PngOpt, SetOpt, app, check,
-                     console, deliver, guarded, load, said_written, say, sci, show, show_warnings, sig)
+                     console, deliver, exclusive, guarded, load, said_written, say, sci, show, show_warnings, sig)
+
+#: Generated motions: the largest |angle| and the smallest amplitude [deg] (1e-7 deg = 1.7 nrad).
+MAX_ANGLE_DEG = 1e6
+MIN_AMPLITUDE_DEG = 1e-7
 from .render import Column
 
 TraceArg = Annotated[Path, typer.Argument(help="Rig trace CSV: time_s, angle_deg and a signed torque_Nm (or "
@@ -156,6 +160,8 @@ def simulate(config: ConfigArg = None, json_out: JsonOpt = False, png: PngOpt = 
     outs = check({"--png": png, "--csv": csv}, [config, angles], joint, plots=["--png"], json_out=json_out)
     lines, where = None, ""
     if angles is not None:
+        exclusive("--angles", ("--amplitude", "--frequency", "--cycles", "--rate", "--centre", "--motion"),
+                  "amplitude", "frequency", "cycles", "rate", "centre", "motion")
         from ..io.traces import read_angle_history
         hist = read_angle_history(angles, delimiter=delimiter, decimal=decimal)
         t, a, lines, where = hist.time_s, hist.angle_deg, hist.lines, f"{angles}: "
@@ -167,8 +173,15 @@ def simulate(config: ConfigArg = None, json_out: JsonOpt = False, png: PngOpt = 
         for name, v in (("--amplitude", amplitude), ("--frequency", frequency), ("--rate", rate)):
             if not (math.isfinite(v) and v > 0):
                 raise typer.BadParameter(f"{v:g}: must be a finite number > 0", param_hint=name)
-        if not math.isfinite(centre):
-            raise typer.BadParameter(f"{centre:g}: must be finite", param_hint="--centre")
+        if not (math.isfinite(centre) and abs(centre) <= MAX_ANGLE_DEG):
+            raise typer.BadParameter(f"{centre:g}: must lie in [-{MAX_ANGLE_DEG:g}, {MAX_ANGLE_DEG:g}] deg",
+                                     param_hint="--centre")
+        if not MIN_AMPLITUDE_DEG <= amplitude <= MAX_ANGLE_DEG:
+            raise typer.BadParameter(f"{amplitude:g} deg: must lie in [{MIN_AMPLITUDE_DEG:g}, {MAX_ANGLE_DEG:g}] deg "
+                                     f"(below, no encoder resolves the motion)", param_hint="--amplitude")
+        if amplitude < 1e-9 * abs(centre):
+            raise typer.BadParameter(f"{amplitude:g} deg about a centre of {centre:g} deg is below the resolution of "
+                                     f"the angle's numbers there; give a smaller --centre", param_hint="--amplitude")
         if cycles < 1:
             raise typer.BadParameter(f"{cycles}: at least one cycle", param_hint="--cycles")
         if motion not in ("sine", "triangle"):

@@ -13,7 +13,7 @@ import numpy as np
 import typer
 
 from .common import (MAX_MAP_POINTS, ConfigArg, CsvOpt, DecimalOpt, DelimiterOpt, JsonOpt, PluginOpt, PngOpt,
-                     SetOpt, app, check, console, deliver, guarded, linspace_checked, load, parse_floats,
+                     SetOpt, app, check, console, deliver, exclusive, guarded, linspace_checked, load, parse_floats,
                      parse_range, said_written, say, sci, show, show_warnings, sig)
 from ..units import NM_PER_OZIN
 from .render import Column
@@ -220,6 +220,7 @@ def sweep_preload(config: ConfigArg = None,
     from ..spec import INPUTS
     limit = INPUTS["axial_preload_N"].high if np.isfinite(INPUTS["axial_preload_N"].high) else None
     if values is not None:
+        exclusive("--values", ("--from", "--to", "--steps"), "f_from", "f_to", "steps")
         preloads = np.asarray(parse_floats(values, "--values", limit=limit))
     else:
         preloads = linspace_checked(f_from, f_to, steps, "--from/--to", positive=True)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..spec import PRELOAD_FLOOR_N
 from . import INF, Effect, EffectContext, Param, effect
 
 @effect(kind="torque", nonnegative=True,
@@ -48,7 +49,9 @@ def preload_error(ctx: EffectContext, fraction: float) -> dict[str, np.ndarray]:
 def thermal_preload(ctx: EffectContext, slope_N_per_K: float, reference_temperature_C: float = 20.0
                     ) -> dict[str, np.ndarray]:
     force = ctx.inputs["axial_preload_N"] + slope_N_per_K * (ctx.conditions["temperature_C"] - reference_temperature_C)
-    return {"axial_preload_N": np.maximum(force, 1e-9)}
+    # a preload that falls to zero unloads the bearings (a loose joint): clamped to the floor, and every
+    # output flags those points (preload_lost) rather than failing a sweep or a fit part-way
+    return {"axial_preload_N": np.maximum(force, PRELOAD_FLOOR_N)}
 
 
 @effect(kind="torque", nonnegative=True,

@@ -69,6 +69,7 @@ import numpy as np
 
 from ..errors import DataError, FitError
 from ..mechanics.dahl import dahl_strokes, dahl_torque, stroke_geometry
+from ..units import MIN_TIME_STEP_S
 
 #: Deadband in angle-noise standard deviations (max-to-min of Gaussian noise over 10^6 samples ~ 10 sigma).
 NOISE_FACTOR = 12.0
@@ -396,6 +397,12 @@ def check_time(time_s: np.ndarray, lines: np.ndarray | None = None, where: str =
                         f"sort them by time_s; if runs were concatenated, give each run its own file")
     if dt.size and not np.any(dt > 0):
         raise DataError(f"{where}time_s never advances ({t[0]:g} s on every row); a trace needs sample times")
+    tiny = np.flatnonzero((dt > 0) & (dt < MIN_TIME_STEP_S))
+    if tiny.size:
+        i = int(tiny[0]) + 1
+        raise DataError(f"{where}{_where(lines, i)}: time_s advances by {dt[i - 1]:.3g} s, a finer step than any rig "
+                        f"samples (the smallest accepted is {MIN_TIME_STEP_S:g} s, a 1 GHz rate); check the column's "
+                        f"unit")
     return int(np.count_nonzero(dt == 0)), dt
 
 
@@ -833,7 +840,7 @@ def loop_statistics(kin: Kinematics, torque_Nm: np.ndarray, *, steady_fraction: 
     neg_s = steady[sel & (kin.stroke_direction < 0)]
     unsettled = int(np.count_nonzero(~strokes["settled"][complete]))
     if unsettled:
-        flags.append(f"{unsettled} of {int(complete.sum())} complete strokes had not settled at {steady_fraction:.0%} "
+        flags.append(f"{unsettled} of {int(complete.sum())} complete strokes had not settled at {100 * steady_fraction:.4g} % "
                      f"of their travel: their steady torque and loop width are underestimates (partial loops)")
     if not complete.any():
         flags.append("no complete stroke (between two reversals): the steady torques come from partial strokes")

@@ -35,7 +35,7 @@ from ..errors import ConfigError, InputError, config_number, did_you_mean
 from ..files import decode_text, read_input
 from ..model import CONTACT_ANGLE_READINGS, HERTZ_MODELS, KINEMATICS, DeclaredNoise, Joint
 from ..model.design import ARRANGEMENTS, LIMIT_KEYS, Limits, check_grade, check_limits
-from ..units import NM_PER_OZIN
+from ..units import NM_PER_OZIN, torque_magnitude_error
 from ..spec import INPUT_SECTIONS, INPUTS, TABLE1, TABLE1_NAME, cross_rule_errors, cross_rule_message
 from . import study_config
 
@@ -77,9 +77,16 @@ def declared_from_table(table: Mapping[str, Any], where: str = "") -> DeclaredNo
         if key not in MEASUREMENT_KEYS:
             raise ConfigError(f"{where}[measurement] {key}: unknown key{_suggest(key, MEASUREMENT_KEYS)}")
         v = config_number(f"{where}[measurement] {key}", value)
-        if v < 0:
-            raise ConfigError(f"{where}[measurement] {key} = {value!r}: an uncertainty must be >= 0")
+        if not v > 0:
+            raise ConfigError(f"{where}[measurement] {key} = {value!r}: an uncertainty must be > 0 (to declare "
+                              f"none, leave the key out)")
         _, fld, factor = MEASUREMENT_KEYS[key]
+        if fld == "absolute_Nm":
+            bad = torque_magnitude_error(v * factor, allow_zero=False)
+            if bad is not None:
+                raise ConfigError(f"{where}[measurement] {key} = {value!r}: {bad[1]}")
+        if fld == "angle_deg" and v >= 90:
+            raise ConfigError(f"{where}[measurement] {key} = {value!r}: an angle uncertainty must be below 90 deg")
         values[fld] = math.hypot(values[fld], v * factor) if fld == "absolute_Nm" else v * factor
     if values["relative"] >= 1.0:
         raise ConfigError(f"{where}[measurement] torque_sigma_pct = {100 * values['relative']:g}: must be below 100 %")
@@ -261,10 +268,37 @@ def parse_fit_record(table: Mapping[str, Any], where: str = "", base: Path | Non
     if "covariance" in out and (len(out["covariance"]) != len(names)
                                 or any(not isinstance(r, list) or len(r) != len(names) for r in out["covariance"])):
         raise ConfigError(f"{where}[fit] covariance must be a {len(names)} x {len(names)} table of numbers")
+    _check_fit_numbers(out, names, f"{where}[fit]")
     if "data" in out:
         data = Path(out["data"])
         out["data_resolved"] = str(data if data.is_absolute() or base is None else (base / data).resolve())
     return out
+
+
+def _check_fit_numbers(rec: Mapping[str, Any], names: list, loc: str) -> None:
+    """The numbers of a ``[fit]`` record must be a fit's: whole rows, finite values, positive standard errors
+    (NaN where the fit could not determine one), a covariance of numbers (checked where it is used:
+    :mod:`bearingtrade.io.study_config`)."""
+    def num(x):
+        return isinstance(x, (int, float)) and not isinstance(x, bool)
+    if "rows" in rec and rec["rows"] < 1:
+        raise ConfigError(f"{loc} rows = {rec['rows']}: a fit uses at least one row")
+    for key in ("values", "stderr"):
+        for name, v in zip(names, rec.get(key, [])):
+            if not num(v):
+                raise ConfigError(f"{loc} {key}: the entry of {name} is {v!r}, not a number")
+    for name, v in zip(names, rec.get("values", [])):
+        if not math.isfinite(v):
+            raise ConfigError(f"{loc} values: {name} = {v!r} is not a finite value")
+    for name, v in zip(names, rec.get("stderr", [])):
+        if not (math.isnan(v) or (math.isfinite(v) and v > 0)):
+            raise ConfigError(f"{loc} stderr: {name} = {v!r}: a standard error must be > 0 (nan where the fit "
+                              f"could not determine it)")
+    cov = rec.get("covariance", [])
+    for i, row in enumerate(cov):
+        for j, v in enumerate(row):
+            if not num(v):
+                raise ConfigError(f"{loc} covariance[{i}][{j}] = {v!r}: not a number")
 
 
 def load_joint(path: str | Path | None = None, plugins=(), overrides=()) -> Joint:
@@ -277,10 +311,29 @@ def load_joint(path: str | Path | None = None, plugins=(), overrides=()) -> Join
     raw = {} if p is None else read_toml(p)
     overrides = tuple(overrides)
     raw, set_inputs = apply_overrides(raw, overrides)
-    joint = joint_from_dict(raw, p, plugins)
+    try:
+        joint = joint_from_dict(raw, p, plugins)
+    except ConfigError as exc:
+        raise _blame_override(exc, p, overrides) from None
     if overrides:
         joint = joint.replace(overrides=overrides, overridden=set_inputs)
     return joint
+
+
+def _blame_override(exc: ConfigError, path: Path | None, overrides) -> ConfigError:
+    """A refusal of a value that --set gave names --set, not the file (whose value it replaced)."""
+    msg = str(exc)
+    prefix = f"{path}: " if path is not None else ""
+    for text in overrides:
+        key = text.split("=", 1)[0].strip()
+        try:
+            parts = _key_path(key, text)
+        except ConfigError:
+            continue
+        if len(parts) >= 2 and f"[{'.'.join(parts[:-1])}] {parts[-1]}" in msg:
+            body = msg[len(prefix):] if prefix and msg.startswith(prefix) else msg
+            return ConfigError(f"--set {body}")
+    return exc
 
 
 def _override_value(text: str):

@@ -34,7 +34,7 @@ from ..errors import DataError
 from ..fitting.data import Measurements
 from ..mechanics.friction import breakaway_torque, breakaway_torque_sigma, gravity_torque_capacity
 from ..spec import INPUTS, breakaway_angle_error, cross_rule_errors
-from ..units import NM_PER_OZIN
+from ..units import NM_PER_OZIN, torque_magnitude_error
 from .outputs import write_text
 from .table import Table, read_table
 from .traces import is_trace, read_trace
@@ -153,6 +153,9 @@ def read_measurements(path: str | Path, joint, *, delimiter: str | None = None,
 
     primary = measured[0]
     torque = as_torque(primary)
+    bad = torque_magnitude_error(torque)
+    if bad is not None:
+        raise DataError(f"{p}: line {int(lines[bad[0]])}, column {primary!r}: {bad[1]}")
     for other in measured[1:]:
         t2 = as_torque(other)
         i = _first(np.abs(t2 - torque) > AGREEMENT_RTOL * np.maximum(np.abs(torque), 1e-300))
@@ -181,6 +184,9 @@ def read_measurements(path: str | Path, joint, *, delimiter: str | None = None,
             sigma = breakaway_torque_sigma(capacity, angle, s)
         else:
             sigma = s * SIGMA_COLUMNS[sigma_column]
+        bad = torque_magnitude_error(sigma, allow_zero=False)
+        if bad is not None:
+            raise DataError(f"{p}: line {int(lines[bad[0]])}, column {sigma_column!r}: the uncertainty {bad[1]}")
     return Measurements(path=p, torque_Nm=torque, measured_column=primary, sigma_Nm=sigma, overrides=overrides,
                         conditions=conditions, labels=labels, lines=lines, notes=notes, sigma_column=sigma_column,
                         angle_deg=angle, gravity_capacity_Nm=capacity)

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..errors import DataError
 from ..fitting.traces import Kinematics, check_torque, kinematics
-from ..units import NM_PER_OZIN
+from ..units import NM_PER_OZIN, torque_magnitude_error
 from .table import read_table
 
 TRACE_COLUMNS = ("time_s", "angle_deg")
@@ -152,6 +152,12 @@ def read_trace(path: str | Path, *, delimiter: str | None = None, decimal: str |
     torques = {c: table.numeric[c] * (NM_PER_OZIN if c == "torque_ozin" else 1.0) for c in measured}
     primary = measured[0]
     torque = torques[primary]
+    # a signed trace crosses zero, so single readings may be tiny: its largest magnitude must be a torque
+    peak = int(np.argmax(np.abs(torque))) if torque.size else 0
+    bad = torque_magnitude_error(torque[peak:peak + 1]) if torque.size else None  # all zeros: check_torque
+    if bad is not None:
+        raise DataError(f"{where}line {int(table.lines[peak])}, column {primary!r}: the largest torque of the "
+                        f"trace, {bad[1]}")
     if len(measured) > 1:
         other = torques[measured[1]]
         bad = np.flatnonzero(np.abs(other - torque) > AGREEMENT_RTOL * np.maximum(np.abs(torque), 1e-300))

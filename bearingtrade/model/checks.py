@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..spec import PRELOAD_FLOOR_N
 from .design import exact_transverse_semi_axes
 
 #: b / r_b above which the half-space assumption of Hertz theory is stretched (warning only).
@@ -25,6 +26,9 @@ FLAGS = {
                      f"(half-space) assumption is stretched",
     "saturated_spin": "the spin parameter eps >= 0.5: the slip bands are fully saturated (the whole contact "
                       "slips, M_z = 0.375 mu P b); the strip theory's stick bands have vanished",
+    "preload_lost": "an input effect (e.g. thermal_preload at these conditions) takes the whole preload away: the "
+                    "bearings unload and the joint is loose, which this preloaded-bearing model does not describe; "
+                    "the torque shown is that of a vanishing preload",
 }
 FLAG_BITS = {code: 1 << i for i, code in enumerate(FLAGS)}
 
@@ -72,9 +76,11 @@ def point_flags(evaluation, ball_radius_m) -> dict[str, np.ndarray]:
     with np.errstate(invalid="ignore", divide="ignore"):
         eps = np.broadcast_to(np.asarray(ev.contact.epsilon), shape)
         invalid = (np.zeros(shape, dtype=bool) if ev.invalid is None else np.broadcast_to(ev.invalid, shape))
+        lost = np.broadcast_to(np.asarray(ev.inputs["axial_preload_N"], dtype=float) <= PRELOAD_FLOOR_N, shape)
         return {"invalid_input": np.asarray(invalid),
                 "large_contact": ~invalid & (ratio > CONTACT_SIZE_LIMIT),
-                "saturated_spin": ~invalid & (eps >= 0.5)}
+                "saturated_spin": ~invalid & (eps >= 0.5),
+                "preload_lost": ~invalid & lost}
 
 
 def flag_mask(flags: dict[str, np.ndarray]) -> np.ndarray:

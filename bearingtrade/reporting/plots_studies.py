@@ -25,7 +25,7 @@ def _finish(fig, path) -> Path:
 
 
 def _pct_label(p: float) -> str:
-    return f"P{p:g}"
+    return f"P{p:.10g}"
 
 
 def plot_uncertainty(report: dict[str, Any], draws: dict[str, np.ndarray], path) -> Path:

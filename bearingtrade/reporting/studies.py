@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..model import Joint
+from ..spec import PRELOAD_FLOOR_N
 from ..studies import margin as M
 from ..studies import sensitivity as S
 from ..studies import uncertainty as U
@@ -32,8 +33,41 @@ DEFAULT_SOBOL_BASE = 2 ** 13
 DEFAULT_SEED = 0
 #: Draws beyond the margin's percentile that the default draw count guarantees.
 MARGIN_TAIL_DRAWS = 40
+#: Most draws the default of ``margin`` takes (the CLI's cap on --draws): about 0.3 GB per temperature.
+MAX_MARGIN_DRAWS = 2 ** 22
 #: Temperatures evaluated across a range for the margin's worst case.
 MARGIN_TEMPERATURES = 9
+
+
+def _lost_note(lost: int, total: int, where: str = "") -> list[str]:
+    """The warning for draws (or the one nominal point) whose whole preload an input effect took away."""
+    if not lost:
+        return []
+    share = f"{lost} of {total} draws ({100 * lost / total:.3g} %)" if total > 1 else "the nominal joint"
+    return [f"{share}{where} lose the whole preload (an input effect such as thermal_preload takes it away): the "
+            f"bearings unload and the joint is loose there, which this preloaded-bearing model does not describe; "
+            f"those draws carry the friction of a vanishing preload"]
+
+
+def _failed_note(joint: Joint, s, summary: dict[str, Any]) -> str:
+    """The failed-draws warning, naming the impossible bearings (a groove not larger than its ball) among them."""
+    from ..spec import cross_rule_errors
+    drawn = {k: v for k, v in s.values.items() if k in joint.inputs or k.startswith("groove_radius")}
+    if not any(k in drawn for k in ("ball_radius_m", "groove_radius_m", "groove_radius_inner_m",
+                                    "groove_radius_outer_m")):
+        return summary["failed_note"]
+    values = {k: np.broadcast_to(np.asarray(drawn.get(k, v), dtype=float), (s.n,))
+              for k, v in joint.inputs.items() if v is not None}
+    bad = int(np.count_nonzero(cross_rule_errors(values)))
+    if not bad:
+        return summary["failed_note"]
+    n_all, n_bad = summary["n_draws"], summary["n_failed"]
+    rest = n_bad - bad
+    return (f"{bad} of {n_all} draws ({100 * bad / n_all:.3g} %) make an impossible bearing (a groove radius not "
+            f"larger than the ball radius) and are left out of every statistic"
+            + (f", with {rest} more that the model could not evaluate" if rest > 0 else "")
+            + ": the figures describe the possible bearings only; narrow the groove or ball tolerance so that "
+              "every draw is a bearing")
 
 
 def _items_or_fail(joint: Joint, exclude: Sequence[str] = ()) -> list:
@@ -158,7 +192,8 @@ def uncertainty_report(joint: Joint, n: int = DEFAULT_DRAWS, method: str = "sobo
     t0 = float(nominal.torque_Nm)
     r0 = float(f({})["gravity_ratio"])
     notes = list(s.notes)
-    warnings = ([torque["failed_note"]] if torque["failed_note"] else []) + _common_notes(joint)
+    warnings = ([_failed_note(joint, s, torque)] if torque["failed_note"] else []) + _common_notes(joint)
+    warnings += _lost_note(int(np.nansum(y["preload_lost"])), s.n)
     report = {
         "joint": joint.name, "config": joint.label, "identity": identity(joint),
         "inputs": _describe_items(items), "sample": s.to_dict(),
@@ -339,19 +374,38 @@ def margin_report(joint: Joint, percentile: float = 99.865, n: int | None = None
     if temp_text and temps is None:
         warnings = [t for t in warnings if not t.startswith("temperature_C")] + [temp_text]
     items = study_items(joint, exclude=("temperature_C",) if temps is not None else ())
-    n = margin_draws(percentile) if n is None else n
+    if n is None:
+        n = margin_draws(percentile)
+        if n > MAX_MARGIN_DRAWS:
+            top = 100.0 * (1.0 - MARGIN_TAIL_DRAWS / MAX_MARGIN_DRAWS)
+            raise ConfigError(f"--percentile {percentile:.10g}: {MARGIN_TAIL_DRAWS} draws beyond it need {n} draws, "
+                              f"more than the {MAX_MARGIN_DRAWS} this tool takes by default; use a percentile up to "
+                              f"{math.floor(top * 1000) / 1000:g}, or give --draws (the tail then rests on fewer draws, "
+                              f"and says so)")
     rows = []
+    lost = {}
     for t in (temps if temps is not None else [None]):
         j = joint if t is None else joint.replace(conditions={**joint.conditions, "temperature_C": float(t)})
         if items:
             s = U.sample(items, n, method, seed)
-            y = U.propagate(joint_response(j), s)["torque_Nm"]
+            out = U.propagate(joint_response(j), s)
+            y = out["torque_Nm"]
+            lost[t] = int(np.nansum(out["preload_lost"]))
             p = U.summarize(y, percentiles=(percentile,), confidence=confidence, unit="N*m")["percentiles"][0]
             rows.append({"temperature_C": None if t is None else float(t), "torque_Nm": p["value"],
                          "ci_low_Nm": p["ci_low"], "ci_high_Nm": p["ci_high"], "flag": p["flag"]})
         else:
-            rows.append({"temperature_C": None if t is None else float(t), "torque_Nm": float(j.evaluate().torque_Nm),
+            ev = j.evaluate()
+            lost[t] = int(float(ev.inputs["axial_preload_N"]) <= PRELOAD_FLOOR_N)
+            rows.append({"temperature_C": None if t is None else float(t), "torque_Nm": float(ev.torque_Nm),
                          "ci_low_Nm": None, "ci_high_Nm": None, "flag": None})
+    hit = {t: k for t, k in lost.items() if k}
+    if hit:
+        t_max = max(hit, key=hit.get)
+        where = ("" if t_max is None else f" at {t_max:g} degC" + (
+            f" (and some at {len(hit) - 1} more of the {len(lost)} temperatures: "
+            f"{', '.join(f'{t:g}' for t in hit if t != t_max)} degC)" if len(hit) > 1 else ""))
+        warnings += _lost_note(hit[t_max], n if items else 1, where)
     worst = max(rows, key=lambda r: r["torque_Nm"])
     where = f"{joint.path}: " if joint.path else ""
     result = M.torque_margin(M.parse_drive(joint.drive, worst["torque_Nm"], where))
@@ -360,9 +414,9 @@ def margin_report(joint: Joint, percentile: float = 99.865, n: int | None = None
         at_hi = M.torque_margin(M.parse_drive(joint.drive, worst["ci_high_Nm"], where))["min_margin"]
     at_t = "" if worst["temperature_C"] is None else f" at {worst['temperature_C']:g} degC"
     if items:
-        basis = (f"P{percentile:g} of the friction over {n} draws ({method}, seed {seed}){at_t}, "
+        basis = (f"P{percentile:.10g} of the friction over {n} draws ({method}, seed {seed}){at_t}, "
                  f"the worst of {temp_text}" if temps is not None else
-                 f"P{percentile:g} of the friction over {n} draws ({method}, seed {seed})")
+                 f"P{percentile:.10g} of the friction over {n} draws ({method}, seed {seed})")
     else:
         basis = "the nominal friction (nothing in [uncertainty]: this is not a worst case)" + \
             (f"{at_t}, the worst of {temp_text}" if temps is not None else "")

@@ -134,7 +134,16 @@ def input_range(name: str) -> ValidRange:
     if spec.integer:
         raise ConfigError(f"[uncertainty] {name}: a count has no continuous distribution; leave it out of "
                           f"[uncertainty] (it stays at its value)")
-    return ValidRange(spec.low, spec.high, spec.low_inclusive, spec.high_inclusive)
+    lo, hi, lo_inc, hi_inc = spec.low, spec.high, spec.low_inclusive, spec.high_inclusive
+    if spec.computable is not None:  # the largest magnitude the model computes with (spec.valid refuses beyond)
+        c_hi = spec.computable[1]
+        if hi > c_hi:
+            hi, hi_inc = c_hi, True
+        if lo < -c_hi:
+            lo, lo_inc = -c_hi, True
+    return ValidRange(lo, hi, lo_inc, hi_inc)
+
+
 #: Valid range of a temperature in degrees Celsius (above absolute zero).
 TEMPERATURE_RANGE_C = ValidRange(-273.15, INF, False, False)
 
@@ -612,8 +621,17 @@ def parse_distribution(key: str, value: Any, nominal: float | None, valid=None, 
         if cv <= 0:
             raise ConfigError(f"{sub(k)} = {value[k]!r}: must be > 0")
         s = math.sqrt(math.log1p(cv * cv))
+    if s > MAX_SIGMA_LOG:
+        raise ConfigError(f"{sub(k)} = {value[k]!r}: a lognormal this wide (sigma_log = {s:.3g}) is no tolerance; "
+                          f"the widest accepted is sigma_log = {MAX_SIGMA_LOG:g} (gsd = {math.exp(MAX_SIGMA_LOG):.3g}, "
+                          f"cv = {100 * math.sqrt(math.expm1(MAX_SIGMA_LOG ** 2)):.3g} %, a factor "
+                          f"{math.exp(3 * MAX_SIGMA_LOG):.3g} at 3 sd)")
     return _finish(Distribution(key, "lognormal", {"median": median, "sigma_log": s}, nominal, rng, None,
                                 dict(value)), loc)
+
+
+#: Widest lognormal accepted [ln units]: 3 sd either way already span a factor e^9 = 8100.
+MAX_SIGMA_LOG = 3.0
 
 
 def parse_range(key: str, value: Any, valid=None, where: str = "", section: str = "conditions") -> Distribution:

@@ -91,9 +91,25 @@ def _suggest(name: str, valid: Sequence[str]) -> str:
     return did_you_mean(name, valid, cutoff=0.4)
 
 
-def _number(loc: str, value: Any) -> float:
-    """A finite number; numpy scalars too, since the margin functions also take values from Python."""
-    return config_number(loc, value, (int, float, np.floating, np.integer))
+#: Largest magnitudes accepted in [drive] (a value beyond is a unit slip, and would overflow the margin):
+#: torques [N*m], angles [deg], spring rates [N*m/deg], inertia [kg*m^2], acceleration [rad/s^2], factors.
+LIMITS = {"torque": 1e6, "angle": 1e6, "rate": 1e6, "inertia": 1e6, "acceleration": 1e6, "factor": 100.0}
+_UNITS = {"torque": "N*m", "angle": "deg", "rate": "N*m/deg", "inertia": "kg*m^2", "acceleration": "rad/s^2",
+          "factor": ""}
+#: Most points of the travel grid.
+MAX_POINTS = 100_001
+
+
+def _number(loc: str, value: Any, what: str | None = None) -> float:
+    """A finite number (numpy scalars too, since the margin functions also take values from Python).
+
+    ``what`` names a :data:`LIMITS` entry: a magnitude above it is refused with the accepted range.
+    """
+    v = config_number(loc, value, (int, float, np.floating, np.integer))
+    if what is not None and abs(v) > LIMITS[what]:
+        raise ConfigError(f"{loc} = {v:g}: outside the accepted range (|value| <= {LIMITS[what]:g} "
+                          f"{_UNITS[what]}".rstrip() + "); check the unit")
+    return v
 
 
 # ----------------------------------------------------------------------------- torque curves
@@ -163,7 +179,7 @@ def parse_curve(loc: str, value: Any, start_deg: float = 0.0, allow_spring: bool
     :class:`Curve`
     """
     if isinstance(value, (int, float)) and not isinstance(value, bool):
-        return Curve(constant_Nm=_number(loc, value))
+        return Curve(constant_Nm=_number(loc, value, "torque"))
     if not isinstance(value, Mapping):
         raise ConfigError(f"{loc}: give a torque in N*m, a table {{angles_deg = [...], torque_Nm = [...]}}"
                           + (", or a spring {preload_Nm = ..., rate_Nm_per_deg = ...}" if allow_spring else ""))
@@ -174,9 +190,9 @@ def parse_curve(loc: str, value: Any, start_deg: float = 0.0, allow_spring: bool
             raise ConfigError(f"{loc} {k}: unknown key for a spring{_suggest(k, sorted(allowed))}")
         if "preload_Nm" not in value or "rate_Nm_per_deg" not in value:
             raise ConfigError(f"{loc}: a spring needs preload_Nm (torque at the start of travel) and rate_Nm_per_deg")
-        t0 = _number(f"{loc} preload_Nm", value["preload_Nm"])
-        rate = _number(f"{loc} rate_Nm_per_deg", value["rate_Nm_per_deg"])
-        start = _number(f"{loc} start_deg", value["start_deg"]) if "start_deg" in value else float(start_deg)
+        t0 = _number(f"{loc} preload_Nm", value["preload_Nm"], "torque")
+        rate = _number(f"{loc} rate_Nm_per_deg", value["rate_Nm_per_deg"], "rate")
+        start = _number(f"{loc} start_deg", value["start_deg"], "angle") if "start_deg" in value else float(start_deg)
         if t0 <= 0:
             raise ConfigError(f"{loc} preload_Nm = {t0:g}: the spring's torque at the start must be > 0")
         return Curve(spring=(t0, rate, start))
@@ -188,8 +204,8 @@ def parse_curve(loc: str, value: Any, start_deg: float = 0.0, allow_spring: bool
     a, t = value["angles_deg"], value["torque_Nm"]
     if not isinstance(a, (list, tuple)) or not isinstance(t, (list, tuple)) or len(a) != len(t) or len(a) < 2:
         raise ConfigError(f"{loc}: angles_deg and torque_Nm must be lists of the same length (>= 2)")
-    aa = [_number(f"{loc} angles_deg[{i}]", v) for i, v in enumerate(a)]
-    tt = [_number(f"{loc} torque_Nm[{i}]", v) for i, v in enumerate(t)]
+    aa = [_number(f"{loc} angles_deg[{i}]", v, "angle") for i, v in enumerate(a)]
+    tt = [_number(f"{loc} torque_Nm[{i}]", v, "torque") for i, v in enumerate(t)]
     if any(y <= x for x, y in zip(aa, aa[1:])):
         raise ConfigError(f"{loc} angles_deg: must be strictly increasing")
     return Curve(tuple(aa), tuple(tt))
@@ -272,8 +288,8 @@ def inertia_torque(inertia_kgm2: float, angular_acceleration_rad_s2: float, sour
     source : source of the inertia data (default ``"analysis"``)
     """
     loc = "[drive] inertia"
-    j = _number("[drive] inertia_kgm2", inertia_kgm2)
-    a = _number("[drive] angular_acceleration_rad_s2", angular_acceleration_rad_s2)
+    j = _number("[drive] inertia_kgm2", inertia_kgm2, "inertia")
+    a = _number("[drive] angular_acceleration_rad_s2", angular_acceleration_rad_s2, "acceleration")
     if j < 0 or a < 0:
         raise ConfigError(f"{loc}: inertia_kgm2 and angular_acceleration_rad_s2 must be >= 0")
     _check_kind_source(loc, "acceleration", source, factors or FACTORS)
@@ -349,11 +365,12 @@ def factor_table(overrides: Mapping[str, Mapping[str, Any]] | None = None) -> tu
                 raise ConfigError(f"{loc} {k}: unknown key{_suggest(k, [*KINDS, 'label'])}")
         base = FACTORS.get(src)
         if base is None and not all(k in row for k in KINDS):
-            raise ConfigError(f"{loc}: a new source needs all of variable, fixed and acceleration")
+            raise ConfigError(f"{loc}: not a source of the standard's table{_suggest(src, list(FACTORS))}; a new "
+                              f"source needs all of variable, fixed and acceleration")
         vals = {}
         for k in KINDS:
             if k in row:
-                v = _number(f"{loc} {k}", row[k])
+                v = _number(f"{loc} {k}", row[k], "factor")
                 if v <= 0:
                     raise ConfigError(f"{loc} {k} = {v:g}: a factor must be > 0")
                 vals[k] = v
@@ -412,6 +429,15 @@ def parse_drive(raw: Mapping[str, Any], bearing_torque_Nm: Any, where: str = "")
     -------
     :class:`Drive`
     """
+    try:
+        return _parse_drive(raw, bearing_torque_Nm, where)
+    except ConfigError as exc:  # every message names the file, also those of the torque builders
+        if where and not str(exc).startswith(where):
+            raise ConfigError(where + str(exc)) from None
+        raise
+
+
+def _parse_drive(raw: Mapping[str, Any], bearing_torque_Nm: Any, where: str) -> Drive:
     loc = f"{where}[drive]"
     allowed = ("available", "available_source", "travel_deg", "points", "torques", "inertia_kgm2",
                "angular_acceleration_rad_s2", "inertia_source", "bearing", "factors")
@@ -424,12 +450,12 @@ def parse_drive(raw: Mapping[str, Any], bearing_torque_Nm: Any, where: str = "")
     tr = raw.get("travel_deg")
     if not isinstance(tr, (list, tuple)) or len(tr) != 2:
         raise ConfigError(f"{loc} travel_deg: give the travel as [start, end] in deg")
-    start, end = _number(f"{loc} travel_deg[0]", tr[0]), _number(f"{loc} travel_deg[1]", tr[1])
+    start, end = _number(f"{loc} travel_deg[0]", tr[0], "angle"), _number(f"{loc} travel_deg[1]", tr[1], "angle")
     if end <= start:
         raise ConfigError(f"{loc} travel_deg = [{start:g}, {end:g}]: end must exceed start")
     points = raw.get("points", 181)
-    if isinstance(points, bool) or not isinstance(points, int) or points < 2:
-        raise ConfigError(f"{loc} points = {points!r}: must be a whole number >= 2")
+    if isinstance(points, bool) or not isinstance(points, int) or not 2 <= points <= MAX_POINTS:
+        raise ConfigError(f"{loc} points = {points!r}: must be a whole number in [2, {MAX_POINTS}]")
     table, notes = factor_table(raw.get("factors"))
     avail = parse_curve(f"{loc} available", raw["available"], start, allow_spring=True)
     torques = []

@@ -408,7 +408,7 @@ def summarize(y: ArrayLike, percentiles: Sequence[float] = PERCENTILES, confiden
     Percentiles use linear interpolation between order statistics (Hyndman and Fan type 7,
     numpy's default); their intervals are order statistics (:func:`percentile_ci`). The
     standard error of the sd is ``sqrt(m4 - s^4) / (2 s sqrt(n))`` with m4 the fourth central
-    moment (delta method on s^2). See the module docstring for the tail rule and QMC.
+    moment (delta method on s^2), and below 30 draws at least the normal-theory ``s/sqrt(2(n - 1))``. See the module docstring for the tail rule and QMC.
     """
     y = np.asarray(y, dtype=float).ravel()
     ok = np.isfinite(y)
@@ -426,6 +426,9 @@ def summarize(y: ArrayLike, percentiles: Sequence[float] = PERCENTILES, confiden
     m4 = float(np.mean(dev ** 4))
     se_mean = sd / math.sqrt(n)
     se_sd = math.sqrt(max(m4 - var * var, 0.0)) / (2.0 * sd * math.sqrt(n)) if sd > 0 else 0.0
+    # few draws estimate m4 badly (two draws give m4 = s^4 and a zero-width interval): never narrower than
+    # the normal-theory sd / sqrt(2 (n - 1))
+    se_sd = max(se_sd, sd / math.sqrt(2.0 * (n - 1)) if n < 30 else 0.0)
 
     ps = [float(p) for p in percentiles]
     for p in ps:
@@ -449,19 +452,20 @@ def summarize(y: ArrayLike, percentiles: Sequence[float] = PERCENTILES, confiden
         flags = []
         if beyond < TAIL_DRAWS:
             need = int(math.ceil(TAIL_DRAWS / min(q, 1.0 - q)))
-            flags.append(f"P{p:g} rests on {beyond:.3g} draws beyond it (fewer than {TAIL_DRAWS}); use at least "
+            flags.append(f"P{p:.10g} rests on {beyond:.3g} draws beyond it (fewer than {TAIL_DRAWS}); use at least "
                          f"{need} draws")
-        ci_lo = float(part[lo - 1]) if lo >= 1 else None
-        ci_hi = float(part[hi - 1]) if hi <= n else None
+        # order-statistic ends, widened to hold the interpolated estimate (with very few draws they may not)
+        ci_lo = min(float(part[lo - 1]), value) if lo >= 1 else None
+        ci_hi = max(float(part[hi - 1]), value) if hi <= n else None
         if ci_lo is None or ci_hi is None:
-            flags.append(f"the {100 * confidence:g} % interval of P{p:g} runs past the sample's "
-                         f"{'lowest' if ci_lo is None else 'highest'} draw (open end given as None)")
+            flags.append(f"the {100 * confidence:g} % interval of P{p:.10g} runs past the sample's "
+                         f"{'lowest' if ci_lo is None else 'highest'} draw (that end is left open)")
         rows.append({"percent": p, "value": value, "ci_low": ci_lo, "ci_high": ci_hi, "ci_coverage": cov,
                      "draws_beyond": beyond, "flag": "; ".join(flags) or None})
     n_bad = n_all - n
     return {
         "unit": unit, "n_draws": n_all, "n_evaluated": n, "n_failed": n_bad,
-        "failed_note": (f"{n_bad} of {n_all} draws ({100 * n_bad / n_all:.2g} %) could not be evaluated by the model "
+        "failed_note": (f"{n_bad} of {n_all} draws ({100 * n_bad / n_all:.3g} %) could not be evaluated by the model "
                         f"(NaN or inf) and are excluded from every statistic") if n_bad else None,
         "confidence": confidence,
         "mean": mean, "mean_ci": [mean - z * se_mean, mean + z * se_mean],
