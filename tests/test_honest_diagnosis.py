@@ -479,7 +479,7 @@ def test_diagnose_picture_title_carries_the_verdict(kind, monkeypatch, tmp_path)
     rep = diagnose(Problem(JOINT, dataset({**design, "torque_Nm": y})))
     assert rep["verdict"]["kind"] == kind, rep["verdict"]["message"]
     plots.plot_diagnose(rep, tmp_path / "d.png")
-    assert rep["verdict"]["headline"] in seen["title"]
+    assert rep["verdict"]["headline"] in " ".join(seen["title"].split())  # the title wraps
     if kind == "confounded":
         assert "cannot be told apart" in seen["title"]
     if kind == "noise_unknown":

@@ -285,10 +285,25 @@ def plot_diagnose(report: dict[str, Any], path) -> Path:
     ax1.axvline(6, color="k", ls=":", lw=1)
     ax1.axvline(0, color="k", lw=0.8)
     ax1.text(6, len(names) - 0.4, " 6 = strong", fontsize=7, va="bottom")
-    ax1.set_xlabel("BIC improvement over adding nothing (higher = better)")
+    top = max([g for g in gain if np.isfinite(g)] + [12.0])
+    left = -2.0 * top
+    ax1.set_xlim(right=1.1 * top)  # room for the "6 = strong" label
+    if min((g for g in gain if np.isfinite(g)), default=0.0) < left:
+        # a model-form candidate 10^4 worse would squash the leaders' bars to nothing: cut the axis there and
+        # print the value of every bar that runs past it
+        ax1.set_xlim(left=left)
+        for i, g in enumerate(gain):
+            if np.isfinite(g) and g < left:
+                ax1.text(left, i, f" {g:.0f} \u2190", va="center", ha="left", fontsize=8, color="w",
+                         fontweight="bold")
+        ax1.set_xlabel("BIC improvement over adding nothing (higher = better; axis cut on the left)")
+    else:
+        ax1.set_xlabel("BIC improvement over adding nothing (higher = better)")
     ax2.barh(names, rmse, color=colors)
     ax2.axvline(report["baseline_rmse_Nm"] * 1e3, color="k", ls="--", lw=1, label="no effect added")
     ax2.set_xlabel("RMSE after fitting the candidate [mN*m]")
     ax2.legend(fontsize=8)
-    fig.suptitle(f"{report['joint']}: which effect is missing? {v['headline']}", fontweight="bold")
+    import textwrap
+    fig.suptitle(textwrap.fill(f"{report['joint']}: which effect is missing? {v['headline']}", 100),
+                 fontweight="bold")
     return _save(fig, path)
