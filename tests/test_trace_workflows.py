@@ -494,3 +494,23 @@ def test_the_contact_cache_is_keyed_on_what_the_contact_reads():
             ref = evaluate(dict(inputs, sliding_mu=mu), effects=s, contact_angle=reading)
             np.testing.assert_array_equal(got.torque_Nm, ref.torque_Nm)
             np.testing.assert_array_equal(got.nondimensional_torque, ref.nondimensional_torque)
+
+
+def test_a_bias_every_cycle_shares_is_not_called_agreement():
+    # A running torque 1 % above the model's on a noisy trace (torque noise 30 % of it, 16 cycles): no single
+    # cycle's width or energy passes its Bonferroni threshold (each is ~1.5 noise standard errors off), but
+    # the bias is the same in all of them, and the pooled z (~6) finds it. The true model on the same design
+    # still agrees. A failure means the loop verdict reassures on a systematic miss.
+    from bearingtrade.io.traces import Trace
+    from bearingtrade.reporting.traces import loop_report
+
+    def verdict(seed, scale):
+        tr = rig(seed=seed, cycles=16, torque_noise_Nm=0.3 * T_RUN, steady_torque_Nm=scale * T_RUN)
+        kin = F.kinematics(tr.time_s, tr.angle_deg, lines=np.arange(tr.time_s.size) + 3)
+        return loop_report(with_dahl(), Trace(Path("rig.csv"), tr.torque_Nm, "torque_Nm", kin, kin.lines),
+                           fit=False)[0]["agreement"]
+    biased = [verdict(s, 1.01) for s in range(10)]
+    assert sum(a["kind"] == "differs" for a in biased) >= 9, [a["message"] for a in biased]
+    assert sum("no single cycle does" in a["message"] for a in biased) >= 5  # the pooled test did it
+    true = [verdict(s, 1.0)["kind"] for s in range(10)]
+    assert true.count("agrees") >= 9, true

@@ -151,6 +151,10 @@ def _short_stroke_warnings(ms: LoopStats) -> list[str]:
     return out
 
 
+#: Family-wise level of the pooled (all-cycle) tests of loop width and energy.
+POOLED_ALPHA = 0.01
+
+
 def agreement(ms: LoopStats, md: LoopStats) -> dict[str, Any]:
     """Measured against model, cycle by cycle: loop width and energy per cycle, in noise standard errors.
 
@@ -158,8 +162,12 @@ def agreement(ms: LoopStats, md: LoopStats) -> dict[str, Any]:
     strokes, :func:`~bearingtrade.fitting.traces.loop_statistics`); the model's have none. A cycle
     differs when ``|measured - model|`` exceeds the threshold of
     :func:`bearingtrade.fitting.noise.outlier_threshold` over the 2n tests (Bonferroni at 5 %, at
-    least 3.5 sd). The mean relative differences are given too.
+    least 3.5 sd). A bias every cycle shares, each inside its threshold, is caught by Stouffer's
+    pooled ``z = sum(z_i)/sqrt(n)`` per quantity, two-sided at :data:`POOLED_ALPHA` over the two
+    quantities. The mean relative differences are given too.
     """
+    from scipy import special
+
     from ..fitting.noise import outlier_threshold
     c, cm = ms.cycles, md.cycles
     w, e, wm, em = c["loop_width_Nm"], c["energy_J"], cm["loop_width_Nm"], cm["energy_J"]
@@ -193,12 +201,25 @@ def agreement(ms: LoopStats, md: LoopStats) -> dict[str, Any]:
     thr = outlier_threshold(int(test_w.sum() + test_e.sum()))
     bad_w = test_w & (np.abs(z_w) > thr)
     bad_e = test_e & (np.abs(z_e) > thr)
+    # a bias shared by every cycle, each inside its threshold, adds up: Stouffer's pooled z per quantity
+    pooled = {label: (float(np.sum(z[t]) / math.sqrt(t.sum())) if t.any() else None)
+              for label, z, t in (("loop width", z_w, test_w), ("energy per cycle", z_e, test_e))}
+    z_pool = float(special.ndtri(1.0 - POOLED_ALPHA / 4.0))
+    biased = {label: z for label, z in pooled.items() if z is not None and abs(z) > z_pool}
+    out.update(pooled_width_z=pooled["loop width"], pooled_energy_z=pooled["energy per cycle"],
+               pooled_threshold_z=z_pool)
     out.update(threshold_z=thr, cycles_tested=int(test_e.sum()), settled_cycles_tested=int(test_w.sum()),
                width_differs=int(bad_w.sum()), energy_differs=int(bad_e.sum()),
                largest_width_z=float(np.max(np.abs(z_w[test_w]))) if test_w.any() else None,
                largest_energy_z=float(np.max(np.abs(z_e[test_e]))),
                rule=f"a cycle differs when |measured - model| exceeds {thr:.2f} noise standard errors (Bonferroni "
                     f"at 5 % over the tests): the width in settled cycles, the energy per cycle in all")
+    if not (bad_w.any() or bad_e.any()) and biased:
+        parts = [f"the measured {label} is {'larger' if z > 0 else 'smaller'} on average ({abs(z):.2g} noise standard "
+                 f"errors pooled over the cycles, threshold {z_pool:.2f})" for label, z in biased.items()]
+        out.update(kind="differs", message="The measured loop differs from the model's beyond the noise: no single "
+                                           "cycle does, but " + "; ".join(parts) + f". {figures}.")
+        return out
     if not (bad_w.any() or bad_e.any()):
         largest = max(out["largest_width_z"] or 0.0, out["largest_energy_z"])
         out.update(kind="agrees", message=f"The model's loop matches the measured one within the noise: {figures} "
