@@ -510,7 +510,9 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
                    + (f"leaves {best.fitness.ratio_to_noise:.2g} times the noise" if fit_fails else
                       "leaves residual structure")
                    + f"; with {follow['effect']} as well (BIC better by another {follow['gain']:.1f}; {p2}) the fit "
-                   + (f"reaches the noise ({r2.fitness.text})" if r2.fitness.passes else
+                   + (f"shows no misfit ({r2.fitness.text}; a weak test: {r2.fitness.weakness})"
+                      if r2.fitness.passes and r2.fitness.weak else
+                      f"reaches the noise ({r2.fitness.text})" if r2.fitness.passes else
                       "leaves no significant residual structure")
                    + (f". These data cannot tell {follow['effect']} from {', '.join(follow['tied'])} (delta BIC < "
                       f"{EVIDENCE_STRONG:g}): any of them fits as well; a measurement that varies what they depend on "
@@ -559,11 +561,13 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
     if problem.outliers(best.predicted)["rows"]:
         reasons_not_high.append("some rows are outliers of its fit")
     if floor.exists and best.fitness.passes and best.fitness.weak:
-        reasons_not_high.append(f"its lack-of-fit test is weak (it catches a fit that leaves "
-                                f"{best.fitness.detects_ratio:.2g} times the noise only {noise_mod.DETECT_POWER:.0%} of the time)")
+        reasons_not_high.append("its lack-of-fit test is weak")
     conf = "moderate" if reasons_not_high else "high"
     if floor.exists:
-        reach = (f" Its fit reaches the noise ({best.fitness.text}; noise floor: {floor.source}) and leaves no "
+        reach = (f" No misfit of its fit is detected ({best.fitness.text}; noise floor: {floor.source}), but "
+                 f"{best.fitness.weakness}; it leaves no significant residual structure." if best.fitness.passes
+                 and best.fitness.weak else
+                 f" Its fit reaches the noise ({best.fitness.text}; noise floor: {floor.source}) and leaves no "
                  f"significant residual structure." if best.fitness.passes else
                  f" Its fit leaves no significant residual structure; the noise floor allows no goodness-of-fit test "
                  f"({best.fitness.text}).")

@@ -159,6 +159,10 @@ def summary_line(report: dict[str, Any]) -> str:
                 f"(RMSE after {report['rmse_after_Nm']:.3g} N*m).")
     if fa["passes"] is None:
         return f"No goodness-of-fit test is possible here: {fa['text']}."
+    if fa["passes"] and fa.get("weak"):
+        return (f"No misfit of the fit is detected ({fa['text']}), but the test is weak: it catches a fit that leaves "
+                f"{fa['detects_rms_over_noise']:.2g} times the noise only {fa['detect_power']:.0%} of the time, so "
+                f"whether the fit reaches the noise cannot be said; more rows or repeated settings would settle it.")
     if fa["passes"]:
         return f"The fit reaches the noise ({fa['text']})."
     ratio = fa["rms_over_noise"]

@@ -265,6 +265,7 @@ def plot_fit(report: dict[str, Any], path) -> Path:
     ax2.legend(fontsize=7)
     fa = report["fitness_after"]
     tail = ("noise unknown" if report["noise"]["source"] == "none" else
+            "no misfit detected (weak test)" if fa["passes"] and fa.get("weak") else
             "reaches the noise" if fa["passes"] else "does not reach the noise" if fa["passes"] is False
             else "fit untested")
     fig.suptitle(f"{report['joint']}: fit of {', '.join(report['with'])}: {tail}", fontweight="bold")
