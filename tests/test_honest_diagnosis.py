@@ -581,3 +581,16 @@ def test_bic_after_one_fit_equals_bic_before_the_next(tmp_path):
     _, one = cli("fit", HINGE, SYNTH, "--with", "thermal_preload", "--write", step1, "--json")
     _, two = cli("fit", step1, SYNTH, "--with", "seal_drag", "--json")
     assert two["bic_before"] == pytest.approx(one["bic_after"], abs=1e-6)
+
+
+def test_a_fit_on_a_weak_test_does_not_claim_to_reach_the_noise():
+    # seal drag fitted to 5 settings x 2 readings: the F test on (4, 5) dof passes, but it would pass a fit
+    # leaving ~2.5x the noise one time in five, so the summary says so instead of "reaches the noise"
+    from bearingtrade.fitting.workflow import fit_workflow, summary_line
+    design = {"axial_preload_N": STEP_DESIGNS["5x2"]}
+    y = noisy(true_torque(design, [planted(JOINT, "seal_drag", torque_Nm=3e-4)]), 1)
+    out = fit_workflow(Problem(JOINT, dataset({**design, "torque_Nm": y})), ["seal_drag"])
+    fa = out.report["fitness_after"]
+    assert fa["passes"] and fa["weak"] and fa["detects_rms_over_noise"] > 1.5
+    line = summary_line(out.report)
+    assert "weak" in line and "reaches the noise (" not in line
