@@ -594,3 +594,46 @@ def test_a_fit_on_a_weak_test_does_not_claim_to_reach_the_noise():
     assert fa["passes"] and fa["weak"] and fa["detects_rms_over_noise"] > 1.5
     line = summary_line(out.report)
     assert "weak" in line and "reaches the noise (" not in line
+
+
+def test_an_existing_effect_with_a_wrong_value_is_never_within_noise():
+    # The joint has seal_drag = 1e-4 N*m; the data were made with 4e-4 (2 % declared, 10 settings x 3).
+    # diagnose refits the joint's own effects with every candidate, so its baseline reaches the noise; it
+    # must say the configured value is off (kind refit_existing, with the value), never "within noise".
+    # With the right configured value the verdict stays within noise.
+    design = {"axial_preload_N": np.repeat(np.linspace(40, 300, 10), 3)}
+    wrong = JOINT.replace(effects=[planted(JOINT, "seal_drag", torque_Nm=1e-4)])
+    right = JOINT.replace(effects=[planted(JOINT, "seal_drag", torque_Nm=4e-4)])
+    kinds = {"wrong": [], "right": []}
+    for seed in SEEDS:
+        y = noisy(true_torque(design, [planted(JOINT, "seal_drag", torque_Nm=4e-4)]), seed)
+        for label, joint in (("wrong", wrong), ("right", right)):
+            r = diagnose(Problem(joint, dataset({**design, "torque_Nm": y}), declared=declared_from_text("2%")))
+            v = r["verdict"]
+            kinds[label].append(v["kind"])
+            if label == "wrong":
+                assert not reassures(v), (seed, v["message"])
+                assert r["existing_refit"]["significant"] and "configured 0.0001" in v["message"]
+    assert kinds["wrong"].count("refit_existing") >= 19, kinds["wrong"]
+    assert kinds["right"].count("refit_existing") <= 1 and kinds["right"].count("within_noise") >= 17, kinds["right"]
+
+
+def test_robust_with_only_replicates_as_the_floor_still_finds_gross_rows():
+    # 15 settings x 2, 2 % noise, seal drag planted, 3 rows moved by 10-15 sd, nothing declared: the floor is
+    # the replicates' pure error, which the gross rows inflate ~10x. --robust must scale from a robust
+    # within-group spread instead, or it flags nothing (it did, in 20/20 seeds).
+    design = {"axial_preload_N": np.repeat(np.linspace(40, 300, 15), 2)}
+    exact = named = 0
+    for seed in SEEDS:
+        rng = np.random.default_rng(100 + seed)
+        true = true_torque(design, [planted(JOINT, "seal_drag", torque_Nm=3e-4)])
+        y = noisy(true, seed)
+        rows = rng.choice(y.size, 3, replace=False)
+        y[rows] += rng.choice([-1, 1], 3) * rng.uniform(10, 15, 3) * 0.02 * true[rows]
+        prob = Problem(JOINT, dataset({**design, "torque_Nm": y}))
+        assert prob.floor.source == "replicates"
+        r = diagnose(prob, robust=True)
+        exact += sorted(r["robust"]["lines"]) == sorted(prob.lines[i] for i in rows)
+        named += r["verdict"]["effect"] == "seal_drag" and r["verdict"]["confidence"] in ("high", "moderate")
+        assert not reassures(r["verdict"])
+    assert exact >= 17 and named >= 17, (exact, named)

@@ -514,3 +514,19 @@ def test_a_bias_every_cycle_shares_is_not_called_agreement():
     assert sum("no single cycle does" in a["message"] for a in biased) >= 5  # the pooled test did it
     true = [verdict(s, 1.0)["kind"] for s in range(10)]
     assert true.count("agrees") >= 9, true
+
+
+def test_a_torque_that_differs_by_direction_is_not_called_agreement():
+    # A 3 % offset (the torque +T(1.03) one way, -T(0.97) the other) leaves the loop width and the energy per
+    # cycle unchanged, so only the running level (mean of the two directions' steady torques) shows it.
+    from bearingtrade.io.traces import Trace
+    from bearingtrade.reporting.traces import loop_report
+    kinds = []
+    for seed in range(10):
+        tr = rig(seed=seed, offset_Nm=0.03 * T_RUN)
+        kin = F.kinematics(tr.time_s, tr.angle_deg, lines=np.arange(tr.time_s.size) + 3)
+        a = loop_report(with_dahl(), Trace(Path("rig.csv"), tr.torque_Nm, "torque_Nm", kin, kin.lines), fit=False)[0]
+        kinds.append(a["agreement"]["kind"])
+        assert a["agreement"]["kind"] != "differs" or "running level is larger" in a["agreement"]["message"]
+        assert a["agreement"]["measured_level_Nm"] == pytest.approx(0.03 * T_RUN, rel=0.1)
+    assert kinds.count("differs") == 10, kinds

@@ -126,8 +126,8 @@ def robust_f_scale(problem: Problem, existing) -> float:
     else the robust scale of the residual of the model as configured."""
     if problem.known_scale:
         return 1.0
-    if problem.floor.pure is not None:
-        return math.sqrt(problem.floor.pure.variance)
+    if problem.floor.pure is not None:  # robust: a gross reading in a replicate group inflates the pure error
+        return problem.floor.pure.robust_sd or math.sqrt(problem.floor.pure.variance)
     w0 = problem.weighted(np.asarray(problem.predict(existing).torque_Nm, dtype=float))
     return noise_mod.robust_scale(w0) or float(np.sqrt(np.mean(w0**2))) or 1.0
 
@@ -282,6 +282,7 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
         if idx.size:
             problem = problem.without(idx)
     null = fit(problem, refit_existing) if refit_existing else fit(problem, [], existing)
+    configured = fit(problem, [], existing) if refit_existing else None  # the joint's own values, nothing refitted
     baseline_pred = np.asarray(problem.predict(existing).torque_Nm, dtype=float)
     results: list[tuple[Effect, FitResult]] = []
     for eff in usable:
@@ -298,6 +299,9 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
         results.append((eff, r))
     results.sort(key=lambda er: er[1].bic)
     c_hat = _overdispersion(problem, null, results)
+    if configured is not None and c_hat > 1.0:  # on the same (quasi-likelihood) scale as the others
+        configured.bic = configured.rss / c_hat + configured.k * math.log(problem.n)
+    retune = _retune(problem, configured, null, refit_existing, c_hat)
     results.sort(key=lambda er: er[1].bic)
     best_bic = results[0][1].bic if results else null.bic
     groups, groups_text = cv_groups(problem)
@@ -328,7 +332,8 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
         tied = any(r.bic - best.bic < EVIDENCE_STRONG for _, r in results[1:])
         if not tied and ((problem.floor.exists and best.fitness.passes is False) or s_best.any_significant):
             follow = _second_effect(problem, refit_existing, best_eff, best, [e for e, _ in results[1:]], c_hat)
-    verdict = _verdict(problem, null, results, cands, s_null, s_best, hint, robust_info, cv_null, follow, c_hat)
+    verdict = _verdict(problem, null, results, cands, s_null, s_best, hint, robust_info, cv_null, follow, c_hat,
+                       retune)
     final = verdict.pop("_final")
     outl = listed_outliers(problem, final)
     if outl["rows"] and not robust:
@@ -338,7 +343,8 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
         **problem.summary(), "evidence": EVIDENCE_TEXT,
         "baseline_rmse_Nm": float(np.sqrt(np.mean((baseline_pred - problem.y) ** 2))),
         "baseline_fitness": null.fitness.to_dict(), "baseline_bic": null.bic, "evidence_scale": c_hat,
-        "existing_effects": [s.name for s in existing], "candidates": cands, "skipped": skipped,
+        "existing_effects": [s.name for s in existing], "existing_refit": retune, "candidates": cands,
+        "skipped": skipped,
         "cross_validation": {"groups": groups_text, "n_groups": int(np.unique(groups).size),
                              "baseline_rmse_Nm": cv_null, "method": "leave-one-group-out, one linearised refit "
                              "per group"},
@@ -370,6 +376,36 @@ def _overdispersion(problem: Problem, null: FitResult, results) -> float:
     return c
 
 
+def _retune(problem: Problem, configured: FitResult | None, null: FitResult, refit_existing, c_hat: float
+            ) -> dict[str, Any] | None:
+    """Do these data want other values for the effects already in the joint? (Every candidate refits them.)
+
+    Returns None without fitted existing effects; else the configured and refitted values, the BIC
+    gain of refitting them (``significant`` at :data:`EVIDENCE_STRONG`), both models' lack of fit,
+    and a sentence.
+    """
+    if configured is None:
+        return None
+    gain = configured.bic - null.bic
+    params, errs = null.params(), null.errors()
+    parts = []
+    for st in refit_existing:
+        for name, value in params.get(st.name, {}).items():
+            se = errs.get(st.name, {}).get(name)
+            was = st.params.get(name, st.effect.params[name].default if name in st.effect.params else math.nan)
+            parts.append(f"{st.name}.{name} = {value:.4g}" + (f" +/- {se:.2g}" if se is not None else "")
+                         + f" (configured {was:.4g})")
+    significant = bool(gain >= EVIDENCE_STRONG)
+    f = configured.fitness
+    as_is = (f" As configured, the model leaves {f.ratio_to_noise:.2g} times the noise ({f.text})."
+             if problem.floor.exists and f.passes is False else "")
+    text = (f"The effects already in the joint ({', '.join(s.name for s in refit_existing)}) are refitted with every "
+            f"candidate, and these data want other values: {'; '.join(parts)}, which improves the BIC by {gain:.1f} "
+            f"over the configured values.{as_is}" if significant else "")
+    return {"significant": significant, "bic_gain": gain, "values": parts, "configured_fitness": f.to_dict(),
+            "text": text}
+
+
 def _second_effect(problem: Problem, refit_existing, best_eff: Effect, best: FitResult, others,
                    c_hat: float = 1.0) -> dict | None:
     """When the best candidate explains only part: does one more library effect on top of it reach the noise?"""
@@ -396,10 +432,12 @@ def _second_effect(problem: Problem, refit_existing, best_eff: Effect, best: Fit
 
 
 def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, hint, robust_info,
-             cv_null: float | None, follow: dict | None = None, c_hat: float = 1.0) -> dict[str, Any]:
+             cv_null: float | None, follow: dict | None = None, c_hat: float = 1.0,
+             retune: dict | None = None) -> dict[str, Any]:
     floor = problem.floor
     few = problem.n < 3
     prefix = ""
+    retuned = bool(retune and retune["significant"])
     if c_hat > 1.0:
         prefix = (f"The best model's chi^2/dof is {c_hat:.3g}, above 1, so every BIC difference here is divided by "
                   f"that factor (a stated noise that is too small cannot inflate the evidence). ")
@@ -410,6 +448,8 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
                       f"the ranking, lack-of-fit tests and structure tests below use the {problem.n} inliers. ")
         else:
             prefix += "A robust (soft-L1) fit flags no row as an outlier. "
+    if retuned:
+        prefix += retune["text"] + " "
 
     def out(kind, confidence, headline, message, effect=None, final=null, **extra):
         return {"kind": kind, "confidence": confidence, "effect": effect, "headline": headline,
@@ -422,7 +462,27 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
         return out("scale_mismatch", "none", f"check units: measured/predicted = {hint['ratio']:.4g}",
                    hint["message"] + ". The candidates below were fitted to data that are probably in another "
                    "unit; no verdict about missing effects is drawn from them.")
+    names = ", ".join(st.name for st in problem.joint.effects if st.effect.fitted_params)
+
+    def refit_verdict(lead: str):
+        """No new effect is needed, but the existing ones need other values: say so, never 'within noise'."""
+        f = null.fitness
+        if floor.exists and f.passes:
+            conf = "high" if f.agrees else "moderate"
+            reach = (f"With them refitted the model reaches the noise ({f.text}) and no residual structure is "
+                     f"significant." if f.agrees else
+                     f"With them refitted no misfit is detected ({f.text}), but {f.weakness}.")
+        else:
+            conf = "low"
+            reach = (f"With them refitted no residual structure is significant; the noise level is unknown, so "
+                     f"whether they reach it cannot be said (to settle it, {SETTLE_NOISE}).")
+        return out("refit_existing", conf, f"refit {names}: its configured values are off",
+                   lead + reach + f" Write the new values with `fit --with {names.replace(', ', ' --with ')}`, then "
+                   f"compare again.", effect=names.split(", ")[0])
+
     if not results:
+        if retuned and not s_null.any_significant and not (floor.exists and null.fitness.passes is False):
+            return refit_verdict("No new candidate effect can be tested with these data. ")
         return out("no_candidates", "none", "no testable candidate",
                    "No candidate effect can be tested with these data (see the reasons listed). "
                    + _baseline_clause(problem, null, s_null, rms))
@@ -433,6 +493,8 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
         stext = _structure_text(s_null)
         lead = (f"No candidate in the library improves the fit enough: the best, {best_eff.name}, changes the BIC "
                 f"by {-gain:+.1f} (an improvement of at least {EVIDENCE_STRONG:g} is needed). ")
+        if retuned and not s_null.any_significant and not (floor.exists and null.fitness.passes is False):
+            return refit_verdict(lead)
         if s_null.any_significant:
             cols = _structure_columns(s_null)
             return out("unexplained", "none", "nothing in the library explains it",

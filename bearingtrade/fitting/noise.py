@@ -217,6 +217,8 @@ class PureError:
     ss: float
     dof: int
     groups: int
+    #: a robust sd of the within-group deviations (a gross reading inflates ``variance``, not this)
+    robust_sd: float | None = None
 
     @property
     def variance(self) -> float | None:
@@ -234,8 +236,14 @@ def pure_error(weighted_readings: np.ndarray, groups: np.ndarray) -> PureError:
     counts = np.bincount(groups, minlength=m)
     sums = np.bincount(groups, weights=weighted_readings, minlength=m)
     means = sums / np.maximum(counts, 1)
-    ss = float(np.sum((weighted_readings - means[groups]) ** 2))
-    return PureError(ss=ss, dof=int(n - np.count_nonzero(counts)), groups=int(np.count_nonzero(counts)))
+    dev = weighted_readings - means[groups]
+    ss = float(np.sum(dev ** 2))
+    rep = counts[groups] >= 2
+    # var(w_i - mean_g) = sigma^2 (1 - 1/n_g): rescaled, the deviations of every replicate share one sd
+    scaled = dev[rep] / np.sqrt(1.0 - 1.0 / counts[groups][rep])
+    rsd = robust_scale(scaled) if scaled.size >= 4 else None
+    return PureError(ss=ss, dof=int(n - np.count_nonzero(counts)), groups=int(np.count_nonzero(counts)),
+                     robust_sd=rsd or None)
 
 
 # ----------------------------------------------------------------------------- the floor

@@ -151,7 +151,7 @@ def _short_stroke_warnings(ms: LoopStats) -> list[str]:
     return out
 
 
-#: Family-wise level of the pooled (all-cycle) tests of loop width and energy.
+#: Family-wise level of the pooled (all-cycle) tests of loop width, running level and energy.
 POOLED_ALPHA = 0.01
 
 
@@ -161,10 +161,12 @@ def agreement(ms: LoopStats, md: LoopStats) -> dict[str, Any]:
     Each cycle's measured width and energy have a noise standard error (from the torque noise of its
     strokes, :func:`~bearingtrade.fitting.traces.loop_statistics`); the model's have none. A cycle
     differs when ``|measured - model|`` exceeds the threshold of
-    :func:`bearingtrade.fitting.noise.outlier_threshold` over the 2n tests (Bonferroni at 5 %, at
-    least 3.5 sd). A bias every cycle shares, each inside its threshold, is caught by Stouffer's
-    pooled ``z = sum(z_i)/sqrt(n)`` per quantity, two-sided at :data:`POOLED_ALPHA` over the two
-    quantities. The mean relative differences are given too.
+    :func:`bearingtrade.fitting.noise.outlier_threshold` over all the tests (Bonferroni at 5 %, at
+    least 3.5 sd). The running level, the mean of the two directions' steady torques, is tested in
+    the same way (an offset, or a torque that differs by direction, changes neither the width nor the
+    energy; its standard error is half the width's). A bias every cycle shares, each inside its
+    threshold, is caught by Stouffer's pooled ``z = sum(z_i)/sqrt(n)`` per quantity, two-sided at
+    :data:`POOLED_ALPHA` over the three quantities. The mean relative differences are given too.
     """
     from scipy import special
 
@@ -191,45 +193,57 @@ def agreement(ms: LoopStats, md: LoopStats) -> dict[str, Any]:
                f"{n} cycles" + (f"; mean relative differences {100 * rel_w:+.1f} % and {100 * rel_e:+.1f} %"
                                 if rel_w is not None and rel_e is not None else "") + ")")
     # the width is a difference of steady medians: tested where both strokes settled (a partial loop's width
-    # is an underestimate by definition); the energy, a closed-loop integral, in every cycle
+    # is an underestimate by definition); the running level (the mean of the two directions' steady
+    # torques: an offset, or a torque that differs by direction, leaves the width and the energy alone) in the
+    # same cycles; the energy, a closed-loop integral, in every cycle
+    level = 0.5 * (c["steady_positive_Nm"] + c["steady_negative_Nm"])
+    level_m = 0.5 * (cm["steady_positive_Nm"] + cm["steady_negative_Nm"])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z_l = (level - level_m) / (0.5 * se_w)
     test_e = ok & np.isfinite(z_e)
     test_w = test_e & np.isfinite(z_w) & np.asarray(c["settled"], dtype=bool)
+    test_l = test_w & np.isfinite(z_l)
     if not test_e.any():
         out.update(kind="untested", message=f"{figures}; the torque noise of the strokes is unknown (too short), so "
                                             f"whether the difference exceeds it cannot be said.")
         return out
-    thr = outlier_threshold(int(test_w.sum() + test_e.sum()))
-    bad_w = test_w & (np.abs(z_w) > thr)
-    bad_e = test_e & (np.abs(z_e) > thr)
-    # a bias shared by every cycle, each inside its threshold, adds up: Stouffer's pooled z per quantity
-    pooled = {label: (float(np.sum(z[t]) / math.sqrt(t.sum())) if t.any() else None)
-              for label, z, t in (("loop width", z_w, test_w), ("energy per cycle", z_e, test_e))}
-    z_pool = float(special.ndtri(1.0 - POOLED_ALPHA / 4.0))
-    biased = {label: z for label, z in pooled.items() if z is not None and abs(z) > z_pool}
-    out.update(pooled_width_z=pooled["loop width"], pooled_energy_z=pooled["energy per cycle"],
-               pooled_threshold_z=z_pool)
+    out.update(measured_level_Nm=float(np.mean(level[ok])), model_level_Nm=float(np.mean(level_m[ok])))
+    quantities = (("loop width", z_w, test_w), ("running level", z_l, test_l), ("energy per cycle", z_e, test_e))
+    thr = outlier_threshold(int(sum(t.sum() for _, _, t in quantities)))
+    bad = {label: t & (np.abs(z) > thr) for label, z, t in quantities}
     out.update(threshold_z=thr, cycles_tested=int(test_e.sum()), settled_cycles_tested=int(test_w.sum()),
-               width_differs=int(bad_w.sum()), energy_differs=int(bad_e.sum()),
+               width_differs=int(bad["loop width"].sum()), level_differs=int(bad["running level"].sum()),
+               energy_differs=int(bad["energy per cycle"].sum()),
                largest_width_z=float(np.max(np.abs(z_w[test_w]))) if test_w.any() else None,
+               largest_level_z=float(np.max(np.abs(z_l[test_l]))) if test_l.any() else None,
                largest_energy_z=float(np.max(np.abs(z_e[test_e]))),
                rule=f"a cycle differs when |measured - model| exceeds {thr:.2f} noise standard errors (Bonferroni "
-                    f"at 5 % over the tests): the width in settled cycles, the energy per cycle in all")
-    if not (bad_w.any() or bad_e.any()) and biased:
+                    f"at 5 % over the tests): the width and the running level (mean of the two directions) in "
+                    f"settled cycles, the energy per cycle in all")
+    # a bias shared by every cycle, each inside its threshold, adds up: Stouffer's pooled z per quantity
+    pooled = {label: (float(np.sum(z[t]) / math.sqrt(t.sum())) if t.any() else None) for label, z, t in quantities}
+    z_pool = float(special.ndtri(1.0 - POOLED_ALPHA / (2.0 * len(quantities))))
+    biased = {label: z for label, z in pooled.items() if z is not None and abs(z) > z_pool}
+    out.update(pooled_width_z=pooled["loop width"], pooled_level_z=pooled["running level"],
+               pooled_energy_z=pooled["energy per cycle"], pooled_threshold_z=z_pool)
+    any_bad = any(b.any() for b in bad.values())
+    if not any_bad and biased:
         parts = [f"the measured {label} is {'larger' if z > 0 else 'smaller'} on average ({abs(z):.2g} noise standard "
                  f"errors pooled over the cycles, threshold {z_pool:.2f})" for label, z in biased.items()]
         out.update(kind="differs", message="The measured loop differs from the model's beyond the noise: no single "
                                            "cycle does, but " + "; ".join(parts) + f". {figures}.")
         return out
-    if not (bad_w.any() or bad_e.any()):
-        largest = max(out["largest_width_z"] or 0.0, out["largest_energy_z"])
+    if not any_bad:
+        largest = max(out["largest_width_z"] or 0.0, out["largest_level_z"] or 0.0, out["largest_energy_z"])
         out.update(kind="agrees", message=f"The model's loop matches the measured one within the noise: {figures} "
                                           f"(largest difference {largest:.2g} noise standard errors, threshold "
-                                          f"{thr:.2f}; widths of {int(test_w.sum())} settled cycles, energies of "
-                                          f"{int(test_e.sum())}).")
+                                          f"{thr:.2f}; widths and levels of {int(test_w.sum())} settled cycles, "
+                                          f"energies of {int(test_e.sum())}; pooled over the cycles, all within "
+                                          f"{z_pool:.2f}).")
         return out
     parts = []
-    for label, bad, z, tested in (("loop width", bad_w, z_w, test_w), ("energy per cycle", bad_e, z_e, test_e)):
-        for side, sel in (("larger", bad & (z > 0)), ("smaller", bad & (z < 0))):
+    for label, z, tested in quantities:
+        for side, sel in (("larger", bad[label] & (z > 0)), ("smaller", bad[label] & (z < 0))):
             if sel.any():
                 amps = c["amplitude_deg"][sel]
                 span = f"{np.min(amps):.3g} deg" if np.ptp(amps) < 1e-3 * np.max(amps) else \
