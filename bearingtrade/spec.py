@@ -93,17 +93,18 @@ class InputSpec:
             v = float(np.asarray(value, dtype=float).reshape(-1)[0]) if np.size(value) else math.nan
         except OverflowError:  # a 400-digit integer
             return f"{loc}: a number of {len(str(abs(int(value))))} digits is far outside {self.rule} ({self.unit})"
+        shown = repr(value) if isinstance(value, (int, float, str)) else f"{v:g}"  # not "array(-1.)"
         if not math.isfinite(v):
-            return f"{loc} = {value!r}: must be finite (NaN and inf are not allowed)"
+            return f"{loc} = {shown}: must be finite (NaN and inf are not allowed)"
         if self.integer and v > 0 and v != round(v):
-            return f"{loc} = {value!r}: a count must be a whole number"
+            return f"{loc} = {shown}: a count must be a whole number"
         physical = (v >= self.low if self.low_inclusive else v > self.low) and \
             (v <= self.high if self.high_inclusive else v < self.high)
         if physical and self.computable is not None:
             lo, hi = self.computable
-            return (f"{loc} = {value!r}: outside the range the model can compute, {lo:g} to {hi:g} {self.unit}"
+            return (f"{loc} = {shown}: outside the range the model can compute, {lo:g} to {hi:g} {self.unit}"
                     + (" (is a unit missing? e.g. GPa for Pa)" if v < lo else ""))
-        return f"{loc} = {value!r}: {self.rule} ({self.unit})"
+        return f"{loc} = {shown}: {self.rule} ({self.unit})"
 
     def check(self, value: Any, where: str = "") -> float:
         """Validate one scalar value; return it as a float or raise :class:`InputError` naming the input."""

@@ -6,7 +6,9 @@ root in an 80-column terminal (``COLUMNS=80``, no colour) with ``.venv/bin`` fir
 the lines after it, up to the next ``$ `` line or the closing fence, are replaced with what it
 printed (stdout and stderr, in order). A command's exit status other than 0 is shown as
 ``[exit N]`` after its output. Commands run in the order they appear, so a step may read what
-an earlier one wrote (``fit --write``); their scratch files live in ``plots/`` (ignored by git).
+an earlier one wrote (``fit --write``); their scratch files live in ``plots/`` (ignored by git), which
+the README's own ``mkdir -p plots`` makes. Each command runs in plain ``bash -c`` (no ``pipefail``),
+as in a user's shell, so ``$?`` after a pipe is the last command's status there too.
 
     python docs/readme_outputs.py           # rewrite README.md in place (and the pictures it names)
     python docs/readme_outputs.py --check   # exit 1 and show a diff if any block is stale
@@ -32,7 +34,7 @@ def run(command: str) -> list[str]:
     env = dict(os.environ, COLUMNS="80", LINES="50", NO_COLOR="1", TERM="dumb", PYTHONHASHSEED="0")
     env.pop("FORCE_COLOR", None)
     env["PATH"] = f"{ROOT / '.venv' / 'bin'}{os.pathsep}{env.get('PATH', '')}"
-    p = subprocess.run(["bash", "-o", "pipefail", "-c", command], cwd=ROOT, env=env, stdout=subprocess.PIPE,
+    p = subprocess.run(["bash", "-c", command], cwd=ROOT, env=env, stdout=subprocess.PIPE,
                        stderr=subprocess.STDOUT, text=True, timeout=600)
     lines = [ln.rstrip() for ln in p.stdout.rstrip("\n").split("\n")] if p.stdout.strip() else []
     if p.returncode != 0:
@@ -64,7 +66,6 @@ def regenerate(text: str) -> str:
 def main(argv: list[str]) -> int:
     readme = ROOT / "README.md"
     old = readme.read_text(encoding="utf-8")
-    (ROOT / "plots").mkdir(exist_ok=True)
     new = regenerate(old)
     if "--check" in argv:
         if new != old:

@@ -31,6 +31,30 @@ import typer
 
 from ..errors import BearingtradeError
 
+
+def _keep_argument_help() -> None:
+    """Show the help of positional arguments (CONFIG, DATA) in ``--help``.
+
+    typer 0.19 (pinned, see pyproject.toml) stores an Argument's help before calling click's
+    constructor, and click >= 8.3, which added ``Argument(help=...)``, then resets it to None: the
+    Arguments panel shows no text. Set it again after the constructor.
+    """
+    from typer.core import TyperArgument
+    init = TyperArgument.__init__
+    if getattr(init, "_keeps_help", False):
+        return
+
+    @functools.wraps(init)
+    def __init__(self, *args, help=None, **kwargs):  # noqa: A002 - click's keyword
+        init(self, *args, help=help, **kwargs)
+        if help is not None and getattr(self, "help", None) is None:
+            self.help = help
+    __init__._keeps_help = True
+    TyperArgument.__init__ = __init__
+
+
+_keep_argument_help()
+
 app = typer.Typer(
     add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
     context_settings={"help_option_names": ["-h", "--help"]},
@@ -46,13 +70,14 @@ MAX_MAP_POINTS = 20_000_000
 
 # ----------------------------------------------------------------------------- option types
 
-ConfigArg = Annotated[Optional[Path], typer.Argument(help="Joint TOML file; omit for the paper's Table 1 hinge.",
+ConfigArg = Annotated[Optional[Path], typer.Argument(help="Joint TOML file; omit it for the paper's Table 1 hinge.",
                                                      show_default=False)]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON document on stdout instead of tables.")]
 PluginOpt = Annotated[Optional[list[Path]], typer.Option("--plugin", help="Python file of user effects (repeatable).",
                                                          show_default=False)]
 PngOpt = Annotated[Optional[Path], typer.Option("--png", help="Write a plot to this file; the format follows the "
-                                                "suffix: .png, .svg or .pdf.", show_default=False)]
+                                                "suffix: .png, .svg or .pdf ('-' is refused: give /dev/stdout to pipe "
+                                                "a plot).", show_default=False)]
 CsvOpt = Annotated[Optional[Path], typer.Option("--csv", help="Write the numbers as CSV to this file ('-' for "
                                                 "stdout).", show_default=False)]
 SetOpt = Annotated[Optional[list[str]], typer.Option("--set", help="Override a joint value, KEY=VALUE (repeatable): "
@@ -77,9 +102,20 @@ def console():
     from rich.console import Console
     if _STATE["stdout_taken"]:
         return Console(stderr=True, highlight=False)
-    # On a pipe rich assumes 80 columns; scripts reading tables get the natural width instead.
-    width = None if sys.stdout.isatty() or os.environ.get("COLUMNS") else 200
+    # On a pipe rich assumes 80 columns. Piped on to a terminal (| tail, | sed), the tables take that
+    # terminal's width (from stderr or stdin); a script with no terminal gets the natural width instead.
+    width = None if sys.stdout.isatty() or os.environ.get("COLUMNS") else _terminal_width() or 200
     return Console(highlight=False, width=width)
+
+
+def _terminal_width() -> int | None:
+    for stream in (sys.stderr, sys.stdin):
+        try:
+            if stream is not None and stream.isatty():
+                return os.get_terminal_size(stream.fileno()).columns or None
+        except (OSError, ValueError, AttributeError):
+            continue
+    return None
 
 
 def warn(msg: str) -> None:

@@ -19,9 +19,11 @@ ErrorModelOpt = Annotated[str, typer.Option("--error-model", help="auto (sigma i
                                             "it; else angle for breakaway data, relative for torques, stroke for "
                                             "a rig trace), sigma, relative (noise proportional to torque), angle, "
                                             "absolute or stroke (a trace: each stroke's measured torque noise).")]
-SigmaOpt = Annotated[Optional[str], typer.Option("--sigma", help="Declared measurement uncertainty (1 sd), "
-                                                 "comma-separated: 2% (of reading), 1e-5Nm, 0.01ozin, 0.5deg "
-                                                 "(breakaway angle). Overrides the TOML's [measurement].",
+SigmaOpt = Annotated[Optional[str], typer.Option("--sigma", help="Declared measurement uncertainty (1 sd): "
+                                                 "2% (of reading), 1e-5Nm or 0.01ozin (absolute), 0.5deg (breakaway "
+                                                 "angle), or a comma-separated mix of these, e.g. 2%,1e-5Nm (absolute "
+                                                 "and relative add in quadrature). Overrides the TOML's "
+                                                 "[measurement].",
                                                  show_default=False)]
 RobustOpt = Annotated[bool, typer.Option("--robust", help="Find outlier rows with a robust fit first, then rank "
                                          "and test on the inliers.")]
@@ -239,7 +241,8 @@ def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: P
 @app.command()
 @guarded
 def fit(config: ConfigReq, data: DataArg,
-        with_: Annotated[Optional[list[str]], typer.Option("--with", help="Effect to fit (repeatable).")] = None,
+        with_: Annotated[Optional[list[str]], typer.Option("--with", help="Effect to fit (repeatable); "
+                                                           "`bearingtrade effects` lists them.")] = None,
         free: Annotated[Optional[list[str]], typer.Option("--free", help="Config input to fit, e.g. sliding_mu "
                                                           "(repeatable).")] = None,
         write: Annotated[Optional[Path], typer.Option("--write", help="Write the joint with the fitted effects to "

@@ -580,7 +580,7 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
                       f"{EVIDENCE_STRONG:g}): any of them fits as well; a measurement that varies what they depend on "
                       f"would separate them" if follow.get("tied") else "")
                    + f". Fit both (fit --with {best_eff.name} --with {follow['effect']}), then diagnose again.",
-                   effect=best_eff.name, final=r2, also=[follow["effect"]],
+                   effect=best_eff.name, final=r2, also=[follow["effect"]], also_bic_gain=follow["gain"],
                    **({"also_confounded_with": follow["tied"]} if follow.get("tied") else {}))
     if fit_fails or remaining:
         why = []

@@ -264,7 +264,13 @@ def parse_uncertainty(table: Mapping[str, Any], inputs: Mapping[str, float], eff
                 valid = D.input_range(key)
             except ConfigError as exc:
                 raise ConfigError(f"{where}{exc}") from None
-            nominal, bound = inputs[key], (spec.low, spec.high)
+            nominal = inputs.get(key)
+            if nominal is None and spec.fallback is not None:
+                nominal = inputs.get(spec.fallback)  # an optional input not given: it equals its fallback
+            if nominal is None:
+                raise ConfigError(f"{loc}: {key} is an optional input that this joint does not set; give its "
+                                  f"value in [{spec.section}] first")
+            bound = (spec.low, spec.high)
         elif "." in key:
             setting, pname = _effect_param(key, effects, registry, where)
             lo, hi = setting.effect.params[pname].bounds

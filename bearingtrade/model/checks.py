@@ -151,5 +151,9 @@ def model_warnings(evaluation, ball_radius_m) -> list[str]:
     out = flag_warnings({c: int(np.count_nonzero(v)) for c, v in flags.items()}, int(np.size(evaluation.torque_Nm)))
     if np.any(flags["large_contact"]):
         ratio = contact_size_ratio(evaluation, ball_radius_m)
-        out[0] += f" (largest b/r_b = {float(np.max(ratio[flags['large_contact']])):.3g})"
+        worst = float(np.max(ratio[flags["large_contact"]]))
+        out[0] += f" (largest b/r_b = {worst:.3g})"
+        if worst >= 1.0:
+            out[0] += ("; at b/r_b >= 1 the exact contact would be larger than the ball, so such a point is not "
+                       "physical (the friction model's own, smaller contact is still evaluated)")
     return out

@@ -194,18 +194,21 @@ def plot_compare(report: dict[str, Any], path) -> Path:
         ax.set_xscale("log")
         ax.set_yscale("log")
     m = report["metrics"]
-    ax.set_title(f"RMSE {m['rmse_Nm']:.3g} N*m" + (f", bias {m['bias_pct']:+.1f}%" if m["bias_pct"] is not None else ""))
+    ax.set_title(f"RMSE {m['rmse_Nm']:.3g} N*m" + (f", bias {m['bias_pct']:+.2g} %" if m["bias_pct"] is not None else ""))
     ax.legend(fontsize=6.5, loc="upper left")
     resid, rlabel = _residuals(report["error_model"], rows["measured_Nm"], rows["predicted_Nm"], rows["sigma_Nm"])
-    found = {c for f in report["structure"]["findings"] if f["significant"] for c in f["columns"]}
+    sig = [f for f in report["structure"]["findings"] if f["significant"]]
+    found = {f["columns"][0] for f in sig if len(f["columns"]) == 1}  # a trend along this column itself
+    joint = {c for f in sig if len(f["columns"]) > 1 for c in f["columns"]} - found  # only jointly with another
     for ax, col in zip(axes[1:], cols):
         x = np.asarray(rows[col], dtype=float)
         ax.plot(x, resid, "o", ms=4, alpha=0.8)
         if out.any():
             ax.plot(x[out], resid[out], "rx", ms=9, mew=2)
         ax.axhline(0, color="k", lw=1)
-        ax.set_title(f"vs {col}" + (" (structure found)" if col in found else ""),
-                     color="C3" if col in found else "k", fontsize=9)
+        ax.set_title(f"vs {col}" + (" (structure found)" if col in found else
+                                     " (structure only jointly with another column)" if col in joint else ""),
+                     color="C3" if col in found or col in joint else "k", fontsize=9)
         ax.set_xlabel(column_label(col))
         ax.set_ylabel(rlabel)
     if not cols:
@@ -249,7 +252,17 @@ def plot_fit(report: dict[str, Any], path) -> Path:
     # _residuals takes N*m (its absolute branch converts to mN*m itself)
     r_before, rlabel = _residuals(report["error_model"], meas / 1e3, before / 1e3, sig)
     r_after, _ = _residuals(report["error_model"], meas / 1e3, after / 1e3, sig)
-    ax2.plot(xs, r_before, "C0o", ms=3, label="before")
+    span_after = float(np.nanmax(np.abs(r_after))) if np.any(np.isfinite(r_after)) else 0.0
+    span_before = float(np.nanmax(np.abs(r_before))) if np.any(np.isfinite(r_before)) else 0.0
+    clip = None
+    if span_before > 10.0 * max(span_after, 1e-300):  # "before" would flatten "after" and the noise band to a line
+        clip = 4.0 * span_after
+        cut = np.abs(r_before) > clip
+        ax2.plot(xs[~cut], r_before[~cut], "C0o", ms=3, label=f"before (points beyond +/-{clip:.3g} drawn at the edge)")
+        ax2.plot(xs[cut], np.clip(r_before[cut], -clip, clip), "C0^", ms=4, alpha=0.6)
+        ax2.set_ylim(-1.1 * clip, 1.1 * clip)
+    else:
+        ax2.plot(xs, r_before, "C0o", ms=3, label="before")
     ax2.plot(xs, r_after, "C3o", ms=3, label="after")
     ax2.axhline(0, color="k", lw=1)
     if report["noise"]["source"] != "none":
@@ -258,6 +271,11 @@ def plot_fit(report: dict[str, Any], path) -> Path:
                          label=f"noise floor, {report['sigma_label']}")
     ax2.set_ylabel(rlabel)
     ax2.set_xlabel(column_label(x_name) if x_name else "data row")
+    pos = xs[np.isfinite(xs) & (xs > 0)]
+    if x_name and pos.size and np.all(xs[np.isfinite(xs)] >= 0) and pos.max() / pos.min() > 300:
+        # e.g. rotation since a reversal: the pre-rolling lives in the first 1 % of the axis
+        ax2.set_xscale("symlog", linthresh=float(max(np.percentile(pos, 5), 1e-4 * pos.max())))
+        ax2.set_xlabel((column_label(x_name)) + " (log scale above the smallest values)")
     if not x_name:
         ax2.set_xlim(0.5, xs.size + 0.5)
         if xs.size <= 20:
@@ -307,4 +325,11 @@ def plot_diagnose(report: dict[str, Any], path) -> Path:
     import textwrap
     fig.suptitle(textwrap.fill(f"{report['joint']}: which effect is missing? {v['headline']}", 100),
                  fontweight="bold")
+    if v.get("also"):  # the bars score each candidate alone; the second effect was chosen on top of the first
+        fig.text(0.01, 0.01, textwrap.fill(
+            f"Bars: each candidate alone. {', '.join(v['also'])} is named as the second effect because, fitted "
+            f"together with {v['effect']}, it improves the BIC by a further {v.get('also_bic_gain', float('nan')):.1f} "
+            f"and the pair reaches the noise.", 170), fontsize=8, color="0.25", va="bottom")
+        fig.tight_layout(rect=(0, 0.05, 1, 1))
+        return _save(fig, path, layout=False)
     return _save(fig, path)

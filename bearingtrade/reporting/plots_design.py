@@ -58,6 +58,14 @@ def plot_design_map(report: dict[str, Any], path) -> Path:
                             label="faded: violates [limits]; black line: the feasible edge")
             fig.text(0.5, 0.035, "limits failed somewhere on the map: " + ", ".join(failing), fontsize=7,
                      ha="center", color="0.2")
+            # each limit's own edge (margin = 0), so the binding one can be seen, not only the feasible boundary
+            styles = ["-", "--", "-.", ":"]
+            for i, name in enumerate(failing):
+                mg = np.asarray(report[f"margin_{name}"], dtype=float)
+                if np.nanmin(mg) < 0 < np.nanmax(mg):
+                    ax.contour(beta, load, mg, levels=[0.0], colors=[f"C{(i + 4) % 10}"], linewidths=1.2,
+                               linestyles=styles[i % len(styles)])
+                    ax.plot([], [], styles[i % len(styles)], color=f"C{(i + 4) % 10}", label=f"edge of {name}")
         ridge = np.asarray(report["constrained_optimum_angle_deg"], dtype=float)
         ax.plot(ridge, load, "m-", lw=2.0, label="minimum of T/(n_b P r_b) among the feasible angles")
         title += "; faded: violates [limits]"

@@ -48,7 +48,7 @@ def plot_loop(report: dict[str, Any], path: str | Path, kin, measured_Nm: np.nda
     ax1.set_xlabel("joint angle, as measured [deg]")
     ax1.set_ylabel("torque [mN*m]")
     ax1.set_title("Torque against angle (positive while the angle increases)")
-    ax1.legend(fontsize=8, loc="upper left")
+    ax1.legend(fontsize=8, loc="best", framealpha=0.9)
     if kin.reversals.size:
         pre = report["model"].get("prerolling_angle_deg")
         fit = report.get("dahl_fit") or {}
@@ -94,7 +94,7 @@ def plot_loop(report: dict[str, Any], path: str | Path, kin, measured_Nm: np.nda
         ax5 = ax4.twinx()
         ax5.plot(amp, e, "s", color="C2", ms=5, mfc="none", label="energy per cycle, measured")
         ax5.plot(amp, em, "+", color="C1", ms=9, label="energy per cycle, model")
-        ax5.set_ylabel("energy per cycle [mJ] (squares, crosses)")
+        ax5.set_ylabel("energy per cycle [mJ] (open squares, plus signs)")
         if np.nanmax(e) / max(np.nanmin(np.abs(e)), 1e-300) > 20 and np.all(e[np.isfinite(e)] > 0):
             ax5.set_yscale("log")
         if np.nanmax(amp) / max(np.nanmin(amp), 1e-300) > 5:
@@ -116,8 +116,9 @@ def plot_loop(report: dict[str, Any], path: str | Path, kin, measured_Nm: np.nda
     fig.suptitle(f"{report['joint']}: loop of {Path(report['data']).name}: {head}", fontweight="bold")
     a = report["agreement"]
     if "measured_width_Nm" in a:
-        tail = (f"; {a['width_differs']} widths and {a['energy_differs']} energies differ beyond "
-                f"{a['threshold_z']:.2f} noise sd" if "threshold_z" in a else "")
+        tail = (f"; {a['width_differs']} widths, {a.get('level_differs', 0)} running levels and "
+                f"{a['energy_differs']} energies differ beyond {a['threshold_z']:.2f} noise sd"
+                if "threshold_z" in a else "")
         fig.text(0.01, 0.005, f"means over {a['cycles']} cycles: loop width measured {a['measured_width_Nm']:.4g} N*m, "
                               f"model {a['model_width_Nm']:.4g} N*m; energy per cycle measured "
                               f"{a['measured_energy_J']:.4g} J, model {a['model_energy_J']:.4g} J{tail}", fontsize=8,

@@ -87,7 +87,8 @@ def torque_report(joint: Joint) -> dict[str, Any]:
     a1, a2, a3 = eq37_coefficients(e.inputs, c) or (None, None, None)
     design = design_rep.design_block(joint)
     return {
-        "joint": joint.name, "config": joint.label, "kinematics": joint.kinematics, "hertz": joint.hertz,
+        "joint": joint.name, "config": joint.label, "identity": identity(joint), "kinematics": joint.kinematics,
+        "hertz": joint.hertz,
         "torque_Nm": total, "torque_ozin": total / NM_PER_OZIN,
         "components_Nm": {k: f(v) for k, v in e.components_Nm.items()},
         "components_share": {k: f(v) / total if total else None for k, v in e.components_Nm.items()},
@@ -257,7 +258,7 @@ def optimize_report(joint: Joint, scales: Sequence[float], objective: str = "non
             row["design"] = _design_at(joint, row["contact_angle_deg"], row["axial_preload_N"])
         optima.append(row)
     first = optima[0]
-    return {"joint": joint.name, "config": joint.label,
+    return {"joint": joint.name, "config": joint.label, "identity": identity(joint),
             "objective": ANGLE_OBJECTIVE if objective == "nondimensional" else constrained.OBJECTIVES[objective],
             "objective_name": objective, "contact_angle": joint.contact_angle,
             "limits": design_rep.limits_summary(joint), "warnings": implausible_warnings(joint.inputs),
@@ -272,7 +273,7 @@ def breakaway_report(joint: Joint, measured_deg: Sequence[float] | None = None) 
     cap = float(friction.gravity_torque_capacity(joint.inputs["cg_radius_m"], joint.inputs["moving_mass_kg"]))
     angle = float(np.rad2deg(friction.breakaway_angle(t, joint.inputs["cg_radius_m"], joint.inputs["moving_mass_kg"])))
     out: dict[str, Any] = {
-        "joint": joint.name, "config": joint.label, "torque_Nm": t, "torque_ozin": t / NM_PER_OZIN,
+        "joint": joint.name, "config": joint.label, "identity": identity(joint), "torque_Nm": t, "torque_ozin": t / NM_PER_OZIN,
         "gravity_torque_capacity_Nm": cap, "predicted_angle_deg": angle if math.isfinite(angle) else None,
         "breaks_away": bool(t <= cap), "gravity_m_s2": friction.STANDARD_GRAVITY,
         "warnings": implausible_warnings(joint.inputs) + model_warnings(e, joint.inputs["ball_radius_m"]),
