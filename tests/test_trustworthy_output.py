@@ -196,3 +196,48 @@ def test_compare_counts_the_parameters_fitted_to_the_same_data(tmp_path, monkeyp
     sub.write_text("".join(Path(SYNTH).read_text().splitlines(True)[:20]))
     other = strict_json(run("compare", out, sub, "--sigma", "2%", "--json").stdout)
     assert other["fitted_parameters"] == 0
+
+
+# ----------------------------------------------------------------------------- held-out walk-through of the README
+
+def test_every_joint_report_carries_its_identity():
+    for args in (["torque"], ["optimize-beta"], ["breakaway", "--measured-deg", "54.2"], ["sweep-angle"]):
+        r = run(*args, HINGE, "--json", "--set", "contact_angle_deg=16") if args[0] != "breakaway" else \
+            run(args[0], HINGE, *args[1:], "--json", "--set", "contact_angle_deg=16")
+        assert r.exit_code == 0, (args, r.stderr)
+        ident = strict_json(r.stdout)["identity"]
+        assert ident["file"].endswith("hinge.toml") and len(ident["sha256"]) == 64, args
+        assert ident["overrides"] == ["contact_angle_deg=16"], args
+
+
+def test_positional_arguments_are_explained_in_help():
+    # click >= 8.3 resets an Argument's help that typer 0.19 set; the CLI sets it again
+    r = run("compare", "--help")
+    text = " ".join(r.stdout.split())
+    assert "Joint TOML file" in text and "Measurement CSV" in text
+    assert "omit it for the paper's Table 1" in " ".join(run("torque", "--help").stdout.split())
+
+
+def test_an_optional_input_can_be_uncertain_around_its_fallback():
+    # groove_radius_inner_m is absent from the Table 1 joint: its tolerance is taken about groove_radius_m
+    r = run("uncertainty", HINGE, "-n", "1024", "--json", "--set", 'uncertainty.groove_radius_inner_m="1%"')
+    assert r.exit_code == 0, r.stderr
+    item = next(i for i in strict_json(r.stdout)["inputs"] if i["name"] == "groove_radius_inner_m")
+    assert abs(item["mean"] - 0.86e-3) < 1e-9
+    r = run("torque", HINGE, "--set", 'uncertainty.bearing_spacing_m="1%"')
+    assert r.exit_code == 2 and "optional input" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_library_input_errors_show_plain_numbers():
+    import numpy as np
+    from bearingtrade.errors import InputError
+    from bearingtrade.io.config import load_joint
+    from bearingtrade.model import evaluate
+    with pytest.raises(InputError) as e:
+        evaluate(dict(load_joint().inputs, axial_preload_N=np.array(-1.0)))
+    assert "array(" not in str(e.value) and "axial_preload_N = -1" in str(e.value)
+
+
+def test_tables_piped_to_a_script_are_not_wrapped_to_80_columns():
+    from bearingtrade.cli import common
+    assert common._terminal_width() is None  # under pytest neither stderr nor stdin is a terminal
