@@ -35,6 +35,34 @@ def _save(fig, path: str | Path, layout: bool = True) -> Path:
         plt.close(fig)
 
 
+def _labels(ax) -> list:
+    """The contour labels placed on ``ax`` so far (for :func:`declutter`)."""
+    if not hasattr(ax, "_bt_contour_labels"):
+        ax._bt_contour_labels = []
+    return ax._bt_contour_labels
+
+
+def declutter(fig, ax) -> None:
+    """Hide contour labels that overlap an earlier one or leave the axes (several contour sets converge).
+
+    Labels are kept in the order they were placed, so the torque's own labels win over the design
+    contours'. A removed label leaves its line in place, and the legend still names the line.
+    """
+    texts = _labels(ax)
+    if not texts:
+        return
+    renderer = fig.canvas.get_renderer()
+    box = ax.get_window_extent(renderer)
+    kept = []
+    for t in texts:
+        bb = t.get_window_extent(renderer).expanded(1.15, 1.3)
+        inside = box.x0 <= bb.x0 and bb.x1 <= box.x1 and box.y0 <= bb.y0 and bb.y1 <= box.y1
+        if not inside or any(bb.overlaps(k) for k in kept):
+            t.set_visible(False)
+        else:
+            kept.append(bb)
+
+
 def _ozin_axis(ax):
     """Secondary axis in oz-in for an axis plotted in mN*m."""
     sec = ax.secondary_yaxis("right", functions=(lambda t: t * 1e-3 / NM_PER_OZIN, lambda o: o * NM_PER_OZIN * 1e3))
@@ -125,7 +153,9 @@ def plot_map(report: dict[str, Any], path) -> Path:
     fig, ax = plt.subplots(figsize=(9.2, 5.8))
     draw_map(fig, ax, report)
     ax.legend(loc="lower right", fontsize=8, framealpha=0.9)
-    return _save(fig, path)
+    fig.tight_layout()
+    declutter(fig, ax)
+    return _save(fig, path, layout=False)
 
 
 def draw_map(fig, ax, report: dict[str, Any]) -> None:
@@ -139,7 +169,7 @@ def draw_map(fig, ax, report: dict[str, Any]) -> None:
     cs = ax.contourf(beta, load, t, levels=fill, norm=LogNorm(vmin=fill[0], vmax=fill[-1]), cmap="viridis")
     ticks = _round_levels(tmin, tmax)
     lines = ax.contour(beta, load, t, levels=ticks, colors="white", linewidths=0.7, alpha=0.9)
-    ax.clabel(lines, fmt=lambda v: f"{v:g} oz-in", fontsize=7, inline=True)
+    _labels(ax).extend(ax.clabel(lines, fmt=lambda v: f"{v:g} oz-in", fontsize=7, inline=True))
     cb = fig.colorbar(cs, ax=ax, ticks=ticks)
     cb.ax.set_yticklabels([f"{v:g} oz-in = {v * NM_PER_OZIN * 1e3:.3g} mN*m" for v in ticks], fontsize=7)
     cb.ax.minorticks_off()

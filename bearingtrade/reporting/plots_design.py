@@ -12,7 +12,35 @@ from typing import Any
 import numpy as np
 
 from ..io.outputs import save_figure
-from .plots import _plt, _round_levels, draw_map
+from .plots import _labels, _plt, _round_levels, declutter, draw_map
+
+
+def _spots(cs, x=None, y=None) -> list[tuple[float, float]]:
+    """One label position per contour level: the point of its longest piece nearest to the line x or y.
+
+    The torque's labels sit where matplotlib puts them (mostly at the left, where the contours
+    crowd); the design contours are labelled away from there, p0 at a fixed angle, the stiffness at
+    a fixed preload, so the three sets of labels do not pile up. They are drawn over their lines
+    (not inline), so a label that :func:`declutter` hides leaves no gap.
+    """
+    out = []
+    for segs in cs.allsegs:
+        pieces = [sg for sg in segs if len(sg) > 2]
+        if not pieces:
+            continue
+        seg = max(pieces, key=len)
+        i = int(np.argmin(np.abs(seg[:, 0] - x))) if x is not None else int(np.argmin(np.abs(seg[:, 1] - y)))
+        if not 0 < i < len(seg) - 1:  # the line leaves the map before it: label it half-way along
+            i = len(seg) // 2
+        out.append((float(seg[i, 0]), float(seg[i, 1])))
+    return out
+
+
+def _boxed(texts):
+    """Contour labels drawn over their line: a dark box keeps them readable."""
+    for t in texts:
+        t.set_bbox({"facecolor": "0.1", "alpha": 0.55, "edgecolor": "none", "pad": 0.6})
+    return texts
 
 
 def _nice_levels(lo: float, hi: float, n: int = 6) -> np.ndarray:
@@ -39,12 +67,16 @@ def plot_design_map(report: dict[str, Any], path) -> Path:
     lv = _nice_levels(float(np.nanmin(p0)), float(np.nanmax(p0)))
     if lv.size:
         cs = ax.contour(beta, load, p0, levels=lv, colors="orange", linewidths=1.1, linestyles="--")
-        ax.clabel(cs, fmt=lambda v: f"p0 {v:g} GPa", fontsize=7, inline=True)
+        spots = _spots(cs, x=float(beta.min() + 0.8 * np.ptp(beta)))
+        _labels(ax).extend(_boxed(ax.clabel(cs, fmt=lambda v: f"p0 {v:g} GPa", fontsize=7, inline=False,
+                                            manual=spots or False)))
         ax.plot([], [], "--", color="orange", label="peak contact pressure p0, exact Hertz [GPa]")
     lk = _round_levels(max(float(np.nanmin(k)), 1e-9), float(np.nanmax(k)))
     if lk.size:
         ck = ax.contour(beta, load, k, levels=lk, colors="cyan", linewidths=1.1, linestyles=":")
-        ax.clabel(ck, fmt=lambda v: f"{v:g} N/um", fontsize=7, inline=True)
+        spots = _spots(ck, y=float(load.min() + 0.88 * np.ptp(load)))
+        _labels(ax).extend(_boxed(ax.clabel(ck, fmt=lambda v: f"{v:g} N/um", fontsize=7, inline=False,
+                                            manual=spots or False)))
         ax.plot([], [], ":", color="cyan", label="axial stiffness of the pair [N/um]")
     title = f"{report['joint']}: torque map with contact stress and stiffness"
     if "feasible" in report:
@@ -82,6 +114,7 @@ def plot_design_map(report: dict[str, Any], path) -> Path:
     fig.text(0.01, 0.005, "contact stress and stiffness: exact Hertz, rigid rings, whatever [model] hertz the friction "
              "uses", fontsize=7, color="0.3", va="bottom")
     fig.tight_layout(rect=(0, 0.05, 1, 1))
+    declutter(fig, ax)
     try:
         return save_figure(fig, path)
     finally:

@@ -190,8 +190,9 @@ def agreement(ms: LoopStats, md: LoopStats) -> dict[str, Any]:
                energy_difference_pct=None if rel_e is None else 100 * rel_e)
     figures = (f"loop width measured {out['measured_width_Nm']:.4g} N*m vs model {out['model_width_Nm']:.4g} N*m"
                + f"; energy per cycle {out['measured_energy_J']:.4g} J vs {out['model_energy_J']:.4g} J (means over "
-               f"{n} cycles" + (f"; mean relative differences {100 * rel_w:+.1f} % and {100 * rel_e:+.1f} %"
-                                if rel_w is not None and rel_e is not None else "") + ")")
+               f"all {n} cycles, partial loops too" + (f"; mean relative differences, width {100 * rel_w:+.1f} % and "
+                                                      f"energy {100 * rel_e:+.1f} %"
+                                                      if rel_w is not None and rel_e is not None else "") + ")")
     # the width is a difference of steady medians: tested where both strokes settled (a partial loop's width
     # is an underestimate by definition); the running level (the mean of the two directions' steady
     # torques: an offset, or a torque that differs by direction, leaves the width and the energy alone) in the
