@@ -530,3 +530,33 @@ def test_a_torque_that_differs_by_direction_is_not_called_agreement():
         assert a["agreement"]["kind"] != "differs" or "running level is larger" in a["agreement"]["message"]
         assert a["agreement"]["measured_level_Nm"] == pytest.approx(0.03 * T_RUN, rel=0.1)
     assert kinds.count("differs") == 10, kinds
+
+
+@pytest.mark.parametrize("design, settles", [
+    (dict(amplitude_deg=1.0, frequency_Hz=0.5, cycles=5, torque_noise_Nm=0.003 * T_RUN, encoder_step_deg=360 / 2**16),
+     True),
+    (dict(amplitude_deg=0.05, frequency_Hz=1.0, cycles=10, torque_noise_Nm=0.01 * T_RUN, encoder_step_deg=360 / 2**16),
+     False),
+    (dict(amplitude_deg=0.1, frequency_Hz=1.0, cycles=30, torque_noise_Nm=0.003 * T_RUN), False),
+])
+def test_the_true_model_loop_agrees_on_low_noise_and_small_loops(design, settles):
+    # Held-out probe: with torque noise of 0.3 % the per-cycle tests rejected the true model for differences of
+    # 0.0-0.1 %, and 0.05 deg loops on a 16-bit encoder for 3 % (the quantised path's own energy error). The
+    # resolution floor (0.2 % of the value, plus encoder step and angle noise over the amplitude for the
+    # energy) keeps the true model agreeing in >= 9/10 seeds, while a 1 % running-level offset still differs
+    # where the strokes settle (loops smaller than the pre-rolling angle never do: there only the energy is
+    # tested, and an offset does not change it; compare and diagnose see it).
+    from bearingtrade.io.traces import Trace
+    from bearingtrade.reporting.traces import loop_report
+
+    def kind(seed, **extra):
+        tr = F.synthetic_trace(steady_torque_Nm=T_RUN, rest_slope_Nm_per_rad=SIGMA, angle_noise_deg=3e-4,
+                               seed=seed, **{"encoder_step_deg": STEP, **design, **extra})
+        kin = F.kinematics(tr.time_s, tr.angle_deg, lines=np.arange(tr.time_s.size) + 3)
+        return loop_report(with_dahl(), Trace(Path("rig.csv"), tr.torque_Nm, "torque_Nm", kin, kin.lines),
+                           fit=False)[0]["agreement"]["kind"]
+    true = [kind(s) for s in range(10)]
+    assert true.count("agrees") >= 9, true
+    if settles:
+        off = [kind(s, offset_Nm=0.01 * T_RUN) for s in range(5)]
+        assert off.count("differs") >= 4, off

@@ -155,7 +155,12 @@ def _short_stroke_warnings(ms: LoopStats) -> list[str]:
 POOLED_ALPHA = 0.01
 
 
-def agreement(ms: LoopStats, md: LoopStats) -> dict[str, Any]:
+#: Relative resolution of the loop statistics themselves (steady medians and trapezoid energies of a sampled
+#: path): differences below it are not evidence against the model, however small the torque noise.
+RESOLUTION_REL = 0.002
+
+
+def agreement(ms: LoopStats, md: LoopStats, resolution_deg: float = 0.0) -> dict[str, Any]:
     """Measured against model, cycle by cycle: loop width and energy per cycle, in noise standard errors.
 
     Each cycle's measured width and energy have a noise standard error (from the torque noise of its
@@ -167,6 +172,13 @@ def agreement(ms: LoopStats, md: LoopStats) -> dict[str, Any]:
     energy; its standard error is half the width's). A bias every cycle shares, each inside its
     threshold, is caught by Stouffer's pooled ``z = sum(z_i)/sqrt(n)`` per quantity, two-sided at
     :data:`POOLED_ALPHA` over the three quantities. The mean relative differences are given too.
+
+    Each standard error carries a resolution floor in quadrature: :data:`RESOLUTION_REL` of the
+    model's value, and for the energy also ``resolution_deg / amplitude`` (the encoder step and
+    angle noise against the cycle's amplitude: a quantised path changes the closed-loop integral).
+    The pooled tests compare the mean difference with the mean floor, which does not shrink with
+    the number of cycles. Without the floor a correct model "differed" on low-noise traces by
+    0.1 % and on 0.05 deg loops with a 16-bit encoder by 3 %.
     """
     from scipy import special
 
@@ -185,7 +197,11 @@ def agreement(ms: LoopStats, md: LoopStats) -> dict[str, Any]:
     with np.errstate(divide="ignore", invalid="ignore"):
         rel_w = float(np.mean((w - wm)[ok] / np.abs(wm[ok]))) if np.all(wm[ok] != 0) else None
         rel_e = float(np.mean((e - em)[ok] / np.abs(em[ok]))) if np.all(em[ok] != 0) else None
-        z_w, z_e = (w - wm) / se_w, (e - em) / se_e
+        amp = np.asarray(c["amplitude_deg"], dtype=float)
+        fl_w = RESOLUTION_REL * np.abs(wm)
+        fl_l = 0.5 * fl_w
+        fl_e = (RESOLUTION_REL + resolution_deg / np.where(amp > 0, amp, np.inf)) * np.abs(em)
+        z_w, z_e = (w - wm) / np.hypot(se_w, fl_w), (e - em) / np.hypot(se_e, fl_e)
     out.update(width_difference_pct=None if rel_w is None else 100 * rel_w,
                energy_difference_pct=None if rel_e is None else 100 * rel_e)
     figures = (f"loop width measured {out['measured_width_Nm']:.4g} N*m vs model {out['model_width_Nm']:.4g} N*m"
@@ -200,7 +216,7 @@ def agreement(ms: LoopStats, md: LoopStats) -> dict[str, Any]:
     level = 0.5 * (c["steady_positive_Nm"] + c["steady_negative_Nm"])
     level_m = 0.5 * (cm["steady_positive_Nm"] + cm["steady_negative_Nm"])
     with np.errstate(divide="ignore", invalid="ignore"):
-        z_l = (level - level_m) / (0.5 * se_w)
+        z_l = (level - level_m) / np.hypot(0.5 * se_w, fl_l)
     test_e = ok & np.isfinite(z_e)
     test_w = test_e & np.isfinite(z_w) & np.asarray(c["settled"], dtype=bool)
     test_l = test_w & np.isfinite(z_l)
@@ -210,6 +226,8 @@ def agreement(ms: LoopStats, md: LoopStats) -> dict[str, Any]:
         return out
     out.update(measured_level_Nm=float(np.mean(level[ok])), model_level_Nm=float(np.mean(level_m[ok])))
     quantities = (("loop width", z_w, test_w), ("running level", z_l, test_l), ("energy per cycle", z_e, test_e))
+    parts_of = {"loop width": (w - wm, se_w, fl_w), "running level": (level - level_m, 0.5 * se_w, fl_l),
+                "energy per cycle": (e - em, se_e, fl_e)}
     thr = outlier_threshold(int(sum(t.sum() for _, _, t in quantities)))
     bad = {label: t & (np.abs(z) > thr) for label, z, t in quantities}
     out.update(threshold_z=thr, cycles_tested=int(test_e.sum()), settled_cycles_tested=int(test_w.sum()),
@@ -222,7 +240,11 @@ def agreement(ms: LoopStats, md: LoopStats) -> dict[str, Any]:
                     f"at 5 % over the tests): the width and the running level (mean of the two directions) in "
                     f"settled cycles, the energy per cycle in all")
     # a bias shared by every cycle, each inside its threshold, adds up: Stouffer's pooled z per quantity
-    pooled = {label: (float(np.sum(z[t]) / math.sqrt(t.sum())) if t.any() else None) for label, z, t in quantities}
+    def pooled_z(label, t):
+        d, se, fl = parts_of[label]
+        k = int(t.sum())
+        return float(np.mean(d[t]) / math.hypot(math.sqrt(np.sum(se[t] ** 2)) / k, float(np.mean(fl[t]))))
+    pooled = {label: (pooled_z(label, t) if t.any() else None) for label, _, t in quantities}
     z_pool = float(special.ndtri(1.0 - POOLED_ALPHA / (2.0 * len(quantities))))
     biased = {label: z for label, z in pooled.items() if z is not None and abs(z) > z_pool}
     out.update(pooled_width_z=pooled["loop width"], pooled_level_z=pooled["running level"],
@@ -236,7 +258,8 @@ def agreement(ms: LoopStats, md: LoopStats) -> dict[str, Any]:
         return out
     if not any_bad:
         largest = max(out["largest_width_z"] or 0.0, out["largest_level_z"] or 0.0, out["largest_energy_z"])
-        out.update(kind="agrees", message=f"The model's loop matches the measured one within the noise: {figures} "
+        out.update(kind="agrees", message=f"The model's loop matches the measured one within the noise (and the "
+                                          f"{100 * RESOLUTION_REL:g} % resolution of the loop statistics): {figures} "
                                           f"(largest difference {largest:.2g} noise standard errors, threshold "
                                           f"{thr:.2f}; widths and levels of {int(test_w.sum())} settled cycles, "
                                           f"energies of {int(test_e.sum())}; pooled over the cycles, all within "
@@ -299,7 +322,7 @@ def loop_report(joint, trace, *, steady_fraction: float = 0.5, relative_bin: flo
     elif fit:
         warnings.append("no reversal: the trace's own rest slope cannot be fitted (the Dahl state at the start of "
                         "the record is unknown)")
-    agree = agreement(ms, md)
+    agree = agreement(ms, md, kin.encoder_step_deg + kin.noise_deg)
     report = {
         "joint": joint.name, "config": joint.label, "identity": identity(joint), "data": str(trace.path),
         "samples": trace.n, "duration_s": float(kin.time_s[-1] - kin.time_s[0]), "measured_column": trace.measured_column,
