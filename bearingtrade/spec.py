@@ -281,6 +281,8 @@ def implausible_warnings(values: Mapping[str, Any]) -> list[str]:
             bad = v[(v < spec.plausible[0]) | (v > spec.plausible[1])]
             out.append(f"{key} = {bad[0]:g} {spec.unit} is outside the usual range [{spec.plausible[0]:g}, "
                        f"{spec.plausible[1]:g}] {spec.unit} of precision bearings: check its value and unit")
+    if values.get("groove_radius_inner_m") is not None and values.get("groove_radius_outer_m") is not None:
+        out.append("groove_radius_m is not used: groove_radius_inner_m and groove_radius_outer_m are both given")
     return out
 
 

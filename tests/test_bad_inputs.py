@@ -262,6 +262,17 @@ HELDOUT_CASES = [
     ("set-effect-param-names-set", {"j.toml": "[effects.seal_drag]\ntorque_Nm = 1e-4\n"},
      ["torque", "{dir}/j.toml", "--set", "effects.seal_drag.torque_Nm=-1"], ["--set [effects.seal_drag] torque_Nm"]),
 ]
+HELDOUT_CASES += [
+    ("drive-factors-a-number", {"j.toml": DRIVE + "available = 0.1\nfactors = 2.0\n"}, ["margin", "{dir}/j.toml"],
+     ["[drive] factors", "table"]),
+    ("drive-torques-a-number", {"j.toml": DRIVE + "available = 0.1\ntorques = 5\n"}, ["margin", "{dir}/j.toml"],
+     ["[drive] torques", "list"]),
+    ("drive-source-a-number", {"j.toml": DRIVE + "available = 0.1\navailable_source = 5\n"},
+     ["margin", "{dir}/j.toml"], ["available_source"]),
+    ("set-a-whole-section", {}, ["uncertainty", HINGE, "--set", 'uncertainty="x"'], ["--set uncertainty", "section"]),
+    ("set-nested-drive-value-blamed-on-set", {"j.toml": DRIVE + "available = {preload_Nm = 0.1, rate_Nm_per_deg = 1e-4}\n"},
+     ["margin", "{dir}/j.toml", "--set", "drive.available.rate_Nm_per_deg=abc"], ["--set [drive] available"]),
+]
 HELDOUT_CASES = [(i, f, a, 2, m) for i, f, a, m in HELDOUT_CASES]
 
 ALL = TOML_CASES + CSV_CASES + PLUGIN_CASES + OPTION_CASES + ISSUE10_CASES + HELDOUT_CASES

@@ -637,3 +637,26 @@ def test_robust_with_only_replicates_as_the_floor_still_finds_gross_rows():
         named += r["verdict"]["effect"] == "seal_drag" and r["verdict"]["confidence"] in ("high", "moderate")
         assert not reassures(r["verdict"])
     assert exact >= 17 and named >= 17, (exact, named)
+
+
+def test_a_wrong_existing_value_is_stated_as_the_named_model_refits_it():
+    # joint: preload_error = +0.10; truth: -0.05 and load_friction f1 = 2e-3 (12 settings x 3, replicates).
+    # The verdict names load_friction; the value it states for preload_error must be the one refitted
+    # together with load_friction (near -0.05), not the +0.21 that "add nothing" wants.
+    import re
+    design = {"axial_preload_N": np.repeat(np.linspace(40, 300, 12), 3)}
+    joint = JOINT.replace(effects=[planted(JOINT, "preload_error", fraction=0.10)])
+    truth = [planted(JOINT, "preload_error", fraction=-0.05), planted(JOINT, "load_friction", f1=2e-3)]
+    named = 0
+    for seed in range(10):
+        y = noisy(true_torque(design, truth), seed)
+        r = diagnose(Problem(joint, dataset({**design, "torque_Nm": y})))
+        v = r["verdict"]
+        assert not reassures(v)
+        if v["kind"] != "found":
+            continue  # e.g. confounded with hysteresis_loss_factor on some seeds: no value is claimed for it
+        named += v["effect"] == "load_friction"
+        stated = float(re.search(r"preload_error\.fraction = (-?[0-9.e+-]+)", v["message"]).group(1))
+        assert abs(stated + 0.05) < 0.03, (seed, stated)
+        assert r["existing_refit"]["values"][0].startswith(f"preload_error.fraction = {stated:.4g}")
+    assert named >= 8, named

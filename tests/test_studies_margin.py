@@ -4,6 +4,8 @@ The factor table (Table 1 of the standard, by source of the torque data) is pinn
 change to it is deliberate. The arithmetic is pinned by a hand-worked example.
 """
 
+import json
+from pathlib import Path
 import numpy as np
 import pytest
 
@@ -160,3 +162,16 @@ def test_bad_drive_input(change, message):
         M.torque_margin(M.parse_drive(dict(HAND, **change), BEARING_NM))
     with pytest.raises(ConfigError, match="margin is unbounded"):
         M.torque_margin(M.parse_drive({"available": 0.1, "travel_deg": [0, 10]}, 0.0))
+
+
+def test_a_margin_the_draws_cannot_show_to_pass_is_not_a_pass(tmp_path):
+    # P99.99 from 100 draws is the sample maximum: its interval is open at the top, so a positive TM at that
+    # estimate is "cannot be shown to meet", and --require fails (exit 3) as it does on enough draws
+    from typer.testing import CliRunner
+    from bearingtrade.cli import app
+    deploy = Path(__file__).parents[1] / "configs" / "hinge_deploy.toml"
+    r = CliRunner().invoke(app, ["margin", str(deploy), "--set", "drive.available.preload_Nm=0.0439",
+                                 "--percentile", "99.99", "-n", "100", "--require", "--json"])
+    assert r.exit_code == 3, r.stderr
+    doc = json.loads(r.stdout)
+    assert doc["passed"] is None and "cannot be shown to meet" in doc["verdict"]

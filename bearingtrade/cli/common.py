@@ -150,10 +150,14 @@ def guarded(func: Callable) -> Callable:
     def wrapper(*args, **kwargs):
         from ..io.outputs import Terminated, _stdout_closed
         _STATE["stdout_taken"] = False
+        if sys.stdout is None:  # started with stdout closed (cmd >&-): nothing could be printed
+            fail("standard output is closed: nothing can be printed (redirect it to a file or /dev/null)", 2)
         try:
             with np.errstate(all="ignore"), warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
-                return func(*args, **kwargs)
+                result = func(*args, **kwargs)
+                sys.stdout.flush()  # a full disk behind stdout shows here, not in the interpreter's exit
+                return result
         except Terminated as exc:
             _stderr().print(f"terminated ({exc})" if str(exc) else "terminated")
             raise typer.Exit(exc.code) from None
@@ -161,6 +165,14 @@ def guarded(func: Callable) -> Callable:
             raise
         except BrokenPipeError:
             _stdout_closed()
+        except OSError as exc:
+            if not _stdout_failed(exc):
+                if _STATE["debug"]:
+                    traceback.print_exc()
+                fail(f"internal error ({type(exc).__name__}: {exc}). This is a bug in bearingtrade: please report "
+                     f"it with the command you ran; --debug shows the traceback.", 1)
+            _discard_stdout()
+            fail(f"cannot write to standard output: {exc.strerror or exc}", 2)
         except BearingtradeError as exc:
             if _STATE["debug"]:
                 traceback.print_exc()
@@ -176,6 +188,28 @@ def guarded(func: Callable) -> Callable:
             fail(f"internal error ({type(exc).__name__}: {exc}). This is a bug in bearingtrade: please report it "
                  f"with the command you ran; --debug shows the traceback.", 1)
     return wrapper
+
+
+def _stdout_failed(exc: OSError) -> bool:
+    """Did ``exc`` come from writing stdout (a full disk or device behind a redirect)?"""
+    import errno
+    if exc.errno not in (errno.ENOSPC, errno.EFBIG, errno.EIO, errno.EBADF, errno.EDQUOT):
+        return False
+    try:
+        sys.stdout.flush()
+    except OSError:
+        return True
+    return exc.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
+
+
+def _discard_stdout() -> None:
+    """Point stdout at /dev/null so the interpreter's final flush cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
 
 
 def emit_json(doc: Any, stream_keys: tuple[str, ...] = ()) -> None:

@@ -209,7 +209,7 @@ def margin(config: ConfigArg = None,
                                                         show_default=False)] = None,
            method: MethodOpt = "sobol", seed: SeedOpt = 0,
            require: Annotated[bool, typer.Option("--require", help=f"Exit with status {EXIT_MARGIN_FAILED} when the "
-                                                 f"minimum torque margin is below 0 (for CI).")] = False,
+                                                 f"minimum torque margin is below 0, or the draws cannot show it is not (for CI).")] = False,
            png: PngOpt = None, json_out: JsonOpt = False, plugin: PluginOpt = None, set_: SetOpt = None) -> None:
     """NASA-STD-5017B torque margin over the travel of the [drive] table, friction at a percentile.
 
@@ -227,7 +227,7 @@ def margin(config: ConfigArg = None,
     show_warnings(r["warnings"])
     if not deliver(r, json_out, png=outs["--png"], plot=plots_studies.plot_margin):
         _print_margin(r, outs["--png"])
-    if require and not r["passed"]:
+    if require and r["passed"] is not True:  # a margin the sampling cannot show to pass fails --require too
         raise typer.Exit(EXIT_MARGIN_FAILED)
 
 
@@ -260,5 +260,5 @@ def _print_margin(r: dict, png) -> None:
         say(con, f"with the friction at the upper end of its 95 % interval ({sci(b['ci_Nm'][1])} N*m): "
                  f"TM = {r['min_margin_at_ci_high']:+.3f}", "dim")
     _notes(con, r["notes"])
-    say(con, r["verdict"], "bold green" if r["passed"] else "bold red")
+    say(con, r["verdict"], "bold green" if r["passed"] else "bold red" if r["passed"] is False else "bold yellow")
     said_written(con, plot=png)

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..effects import EffectSetting
-from ..spec import INPUTS
+from ..spec import INPUTS, PRELOAD_FLOOR_N
 from .noise import LACK_OF_FIT_ALPHA
 from .problem import Problem
 from .residuals import residual_structure
@@ -399,6 +399,12 @@ def compare(problem: Problem) -> dict[str, Any]:
              for i in order]
     band = uncertainty_band(problem)
     trends = [f for f in struct.findings if f["test"] == "kruskal"]
+    ev_inputs = getattr(ev, "inputs", None) or {}  # a trace's prediction (bins) carries no per-row inputs
+    lost = (int(np.count_nonzero(np.broadcast_to(np.asarray(ev_inputs["axial_preload_N"], dtype=float), pred.shape)
+                                 <= PRELOAD_FLOOR_N)) if "axial_preload_N" in ev_inputs else 0)
+    lost_note = ([f"at {lost} of {problem.n} rows an input effect (e.g. thermal_preload at those conditions) takes the "
+                  f"whole preload away: the bearings unload, which this preloaded-bearing model does not describe, and "
+                  f"its prediction there is the friction of a vanishing preload"] if lost else [])
     return {
         **problem.summary(), "metrics": m, "fitness": fitness.to_dict(), "structure": struct.to_dict(),
         "outliers": {k: v for k, v in outl.items() if k != "index"}, "unit_hint": hint,
@@ -406,7 +412,7 @@ def compare(problem: Problem) -> dict[str, Any]:
         "worst_rows": worst, "band_Nm": band,
         "uncertainty_verdict": _band_verdict(problem, pred, band) if band else None, "trends": trends,
         "rows": row_table(problem, pred, 0, outl["index"]), "sigma_label": problem.sigma_label,
-        "notes": problem.data.notes + problem.notes,
+        "notes": problem.data.notes + problem.notes + lost_note,
         "effects": [s.name for s in problem.joint.effects], "bic": problem.bic(rss, k_fitted),
         "fitted_parameters": k_fitted, "fitted_note": fitted_note,
     }

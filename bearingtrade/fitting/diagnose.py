@@ -335,6 +335,8 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
     verdict = _verdict(problem, null, results, cands, s_null, s_best, hint, robust_info, cv_null, follow, c_hat,
                        retune)
     final = verdict.pop("_final")
+    if retune is not None:  # the values of the model the verdict rests on (with the named effect, if any)
+        retune["values"] = _retune_parts(retune, final)
     outl = listed_outliers(problem, final)
     if outl["rows"] and not robust:
         verdict["message"] += (f" {len(outl['rows'])} row(s) are outliers of that model ({outl['rule']}): lines "
@@ -396,6 +398,8 @@ def _retune(problem: Problem, configured: FitResult | None, null: FitResult, ref
             parts.append(f"{st.name}.{name} = {value:.4g}" + (f" +/- {se:.2g}" if se is not None else "")
                          + f" (configured {was:.4g})")
     significant = bool(gain >= EVIDENCE_STRONG)
+    configured_values = {f"{st.name}.{k}": float(v) for st in refit_existing for k, v in st.params.items()
+                         if k in st.effect.fitted_params}
     f = configured.fitness
     as_is = (f" As configured, the model leaves {f.ratio_to_noise:.2g} times the noise ({f.text})."
              if problem.floor.exists and f.passes is False else "")
@@ -403,7 +407,30 @@ def _retune(problem: Problem, configured: FitResult | None, null: FitResult, ref
             f"candidate, and these data want other values: {'; '.join(parts)}, which improves the BIC by {gain:.1f} "
             f"over the configured values.{as_is}" if significant else "")
     return {"significant": significant, "bic_gain": gain, "values": parts, "configured_fitness": f.to_dict(),
-            "text": text}
+            "text": text, "configured": configured_values, "effects": [st.name for st in refit_existing],
+            "as_is": as_is}
+
+
+def _retune_parts(retune: dict, final: FitResult) -> list[str]:
+    """``name = value +/- se (configured ...)`` of the joint's own effects, as ``final`` refitted them."""
+    params, errs = final.params(), final.errors()
+    parts = []
+    for name, was in retune["configured"].items():
+        eff, _, pname = name.partition(".")
+        value = params.get(eff, {}).get(pname)
+        if value is None:
+            continue
+        se = errs.get(eff, {}).get(pname)
+        parts.append(f"{name} = {value:.4g}" + (f" +/- {se:.2g}" if se is not None else "") + f" (configured {was:.4g})")
+    return parts
+
+
+def _retune_sentence(retune: dict, final: FitResult) -> str:
+    """The refit of the joint's own effects, with the values of ``final`` (the model the verdict rests on)."""
+    parts = _retune_parts(retune, final)
+    return (f"The effects already in the joint ({', '.join(retune['effects'])}) are refitted with every candidate, and "
+            f"these data want other values: {'; '.join(parts)}; refitting them improves the BIC by "
+            f"{retune['bic_gain']:.1f} over the configured values.{retune['as_is']}")
 
 
 def _second_effect(problem: Problem, refit_existing, best_eff: Effect, best: FitResult, others,
@@ -448,12 +475,12 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
                       f"the ranking, lack-of-fit tests and structure tests below use the {problem.n} inliers. ")
         else:
             prefix += "A robust (soft-L1) fit flags no row as an outlier. "
-    if retuned:
-        prefix += retune["text"] + " "
-
     def out(kind, confidence, headline, message, effect=None, final=null, **extra):
+        # the values the data want for the joint's own effects: those of the model the verdict rests on
+        # (refitted together with the named effect, when there is one), not of "add nothing"
+        lead = _retune_sentence(retune, final) + " " if retuned else ""
         return {"kind": kind, "confidence": confidence, "effect": effect, "headline": headline,
-                "message": prefix + message, "noise_source": floor.source, "_final": final, **extra}
+                "message": prefix + lead + message, "noise_source": floor.source, "_final": final, **extra}
 
     misfit = problem.metrics(null.predicted)
     rms = (f"{misfit['rms_pct']:.3g} % rms ({misfit['rmse_Nm']:.3g} N*m)" if misfit["rms_pct"] is not None
@@ -664,11 +691,13 @@ def _unexplained_misfit(problem: Problem, null: FitResult) -> str:
         if floor.findings:
             return base + (f"The replicates say why: {floor.findings[0]}. With a realistic uncertainty the model may "
                            f"well agree.")
-        return base + ("The replicates confirm the stated uncertainty, so the misfit is real: something outside the "
-                       "library is missing, and it does not follow any single column. A plug-in effect is needed.")
+        return base + ("The replicates confirm the stated uncertainty, so the misfit is significant (a correct model "
+                       "fails this test in 1 data set in 100): something outside the library is probably missing, and "
+                       "it does not follow any single column. A plug-in effect would be needed.")
     if floor.known:
         return base + ("Either the stated uncertainty is too small, or something outside the library is missing; these "
                        "data cannot tell which. Replicates (repeat some settings) would: their scatter measures the "
                        "noise directly.")
-    return base + ("The replicates measure the noise directly, so the misfit is real: something outside the library is "
-                   "missing, and it does not follow any single column. A plug-in effect is needed.")
+    return base + ("The replicates measure the noise directly, so the misfit is significant (a correct model fails "
+                   "this test in 1 data set in 100): something outside the library is probably missing, and it does "
+                   "not follow any single column. A plug-in effect would be needed.")

@@ -330,7 +330,8 @@ def _blame_override(exc: ConfigError, path: Path | None, overrides) -> ConfigErr
             parts = _key_path(key, text)
         except ConfigError:
             continue
-        if len(parts) >= 2 and f"[{'.'.join(parts[:-1])}] {parts[-1]}" in msg:
+        if len(parts) >= 2 and (f"[{'.'.join(parts[:-1])}] {parts[-1]}" in msg
+                                or (f"[{parts[0]}" in msg and all(pt in msg for pt in parts[1:]))):
             body = msg[len(prefix):] if prefix and msg.startswith(prefix) else msg
             return ConfigError(f"--set {body}")
     return exc
@@ -384,6 +385,13 @@ def apply_overrides(raw: dict[str, Any], overrides) -> tuple[dict[str, Any], fro
                 path = [INPUTS[key].section, key]
             elif key in MODEL_OPTIONS:
                 path = ["model", key]
+            elif key in ("uncertainty", "drive", "limits", "measurement", "conditions", "effects", "model", "fit",
+                         "plugins") or key in INPUT_SECTIONS:
+                raise ConfigError(f"--set {key}: a whole section cannot be set; give a key inside it, e.g. "
+                                  + {"uncertainty": 'uncertainty.sliding_mu="10%"', "drive": "drive.travel_deg=[0, 90]",
+                                     "limits": "limits.min_axial_stiffness_N_per_m=2e7",
+                                     "conditions": "conditions.temperature_C=40",
+                                     "effects": "effects.seal_drag.torque_Nm=1e-4"}.get(key, f"{key}.KEY=VALUE"))
             else:
                 raise ConfigError(f"--set {key}: unknown key{_suggest(key, list(INPUTS) + list(MODEL_OPTIONS))}; "
                                   f"give an input name or a TOML path such as effects.seal_drag.torque_Nm")

@@ -188,7 +188,7 @@ def plot_margin(report: dict[str, Any], path) -> Path:
     ax.set_ylabel("torque margin TM [-]")
     ax.set_title("TM = T_avail / (sum FS_f T_f + sum FS_v T_v + sum FS_a T_a) - 1", fontsize=9)
     ax.legend(fontsize=7, loc="best")
-    word = "meets" if report["passed"] else "FAILS"
+    word = "meets" if report["passed"] else "FAILS" if report["passed"] is False else "cannot be shown to meet"
     fig.suptitle(f"{report['joint']}: minimum torque margin {report['min_margin']:+.3f} at "
                  f"{report['angle_at_min_deg']:g} deg {word} TM >= 0 (NASA-STD-5017B)", fontweight="bold", color="k" if report["passed"] else "C3")
     fig.text(0.01, 0.005, f"bearing friction: {report['bearing']['basis']}", fontsize=7, color="0.3", va="bottom")

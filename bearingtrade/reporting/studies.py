@@ -140,7 +140,7 @@ def breakaway_summary(ratio: np.ndarray, confidence: float = 0.95) -> dict[str, 
             flags.append("no breakaway: here T > r_cg m_j g")
         hi = _angle(r["ci_high"])
         if hi is None and r["ci_high"] is not None and v is not None:
-            flags.append("the interval's upper end lies among draws that do not break away (open end, None)")
+            flags.append("the interval's upper end lies among draws that do not break away (that end is left open)")
         rows.append({"percent": r["percent"], "value_deg": v, "ci_low_deg": _angle(r["ci_low"]), "ci_high_deg": hi,
                      "ci_coverage": r["ci_coverage"], "draws_beyond": r["draws_beyond"],
                      "flag": "; ".join(flags) or None})
@@ -277,13 +277,18 @@ def sensitivity_report(joint: Joint, n: int = DEFAULT_SOBOL_BASE, method: str = 
     """
     items = _items_or_fail(joint)
     response = joint_response(joint)
+    lost = [0, 0]  # runs that lost the whole preload, runs
 
     def torque(draws):
-        return response(draws)["torque_Nm"]
+        out = response(draws)
+        lost[0] += int(np.nansum(out["preload_lost"]))
+        lost[1] += int(np.size(out["torque_Nm"]))
+        return out["torque_Nm"]
     sob = S.sobol_indices(torque, items, n, method, seed, n_boot=n_boot, confidence=confidence)
     tor = S.tornado(torque, items, ends="band")
     notes = list(sob["notes"])
     warnings = _common_notes(joint) + list(tor["notes"])
+    warnings += [w.replace(" draws (", " model runs (") for w in _lost_note(lost[0], max(lost[1], 1))]
     units = {}
     for it in items:
         for name in it.names:
@@ -424,13 +429,22 @@ def margin_report(joint: Joint, percentile: float = 99.865, n: int | None = None
                         "uncertainty, so the margin is not a worst case")
     if worst["flag"]:
         warnings.append(worst["flag"])
+    # a pass rests on the percentile's estimate: too few draws beyond it, an interval open at the top, or an
+    # interval whose top fails, and the pass is not shown (a fail at an underestimated percentile stands)
+    unsettled = bool(items) and result["passed"] and (bool(worst["flag"]) or worst["ci_high_Nm"] is None
+                                                       or (at_hi is not None and at_hi < 0))
+    passed = None if unsettled else result["passed"]
+    word = "meets" if passed else "FAILS" if passed is False else "cannot be shown to meet"
     verdict = (f"torque margin {result['min_margin']:+.3f} at {result['angle_at_min_deg']:g} deg (minimum over the "
                f"travel), with the bearing friction at {worst['torque_Nm']:.4g} N*m ({basis}): "
-               + ("meets" if result["passed"] else "FAILS") + f" TM >= 0 ({M.STANDARD})")
-    if at_hi is not None and (at_hi >= 0) != result["passed"]:
+               + word + f" TM >= 0 ({M.STANDARD})")
+    if unsettled:
+        verdict += (". The sampling does not settle it: " + (worst["flag"] or "the percentile's interval is open") +
+                    (f"; at the upper end of its {100 * confidence:g} % interval ({worst['ci_high_Nm']:.4g} N*m) TM = "
+                     f"{at_hi:+.3f}" if at_hi is not None else "") + "; use more draws (--draws)")
+    elif at_hi is not None and (at_hi >= 0) != result["passed"]:
         verdict += (f". At the upper end of the {100 * confidence:g} % interval of that percentile "
-                    f"({worst['ci_high_Nm']:.4g} N*m) TM = {at_hi:+.3f}: the sampling does not settle the verdict; "
-                    f"use more draws")
+                    f"({worst['ci_high_Nm']:.4g} N*m) TM = {at_hi:+.3f}")
     bearing = {"torque_Nm": worst["torque_Nm"], "percentile": percentile if items else None,
                "ci_Nm": [worst["ci_low_Nm"], worst["ci_high_Nm"]], "temperature_C": worst["temperature_C"],
                "basis": basis, "per_temperature": rows if temps is not None else [],
@@ -438,6 +452,6 @@ def margin_report(joint: Joint, percentile: float = 99.865, n: int | None = None
     return {"joint": joint.name, "config": joint.label, "identity": identity(joint), "standard": result["standard"],
             "requirement": result["requirement"], "bearing": bearing,
             "inputs": _describe_items(items), "margin": result, "min_margin": result["min_margin"],
-            "angle_at_min_deg": result["angle_at_min_deg"], "passed": result["passed"], "verdict": verdict,
+            "angle_at_min_deg": result["angle_at_min_deg"], "passed": passed, "verdict": verdict,
             "min_margin_at_ci_high": at_hi, "notes": notes + list(result["notes"]), "warnings": warnings}
 

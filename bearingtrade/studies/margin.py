@@ -456,6 +456,14 @@ def _parse_drive(raw: Mapping[str, Any], bearing_torque_Nm: Any, where: str) -> 
     points = raw.get("points", 181)
     if isinstance(points, bool) or not isinstance(points, int) or not 2 <= points <= MAX_POINTS:
         raise ConfigError(f"{loc} points = {points!r}: must be a whole number in [2, {MAX_POINTS}]")
+    if "factors" in raw and not isinstance(raw["factors"], Mapping):
+        raise ConfigError(f"{loc} factors: must be a table of sources, e.g. [drive.factors.analysis] variable = 2.0")
+    if "torques" in raw and not isinstance(raw["torques"], (list, tuple)):
+        raise ConfigError(f"{loc} torques: must be a list of tables, e.g. torques = [{{name = \"harness\", "
+                          f"torque_Nm = 0.002, kind = \"variable\"}}] (or [[drive.torques]] blocks)")
+    if "available_source" in raw and not isinstance(raw["available_source"], str):
+        raise ConfigError(f"{loc} available_source = {raw['available_source']!r}: give the source as text, e.g. "
+                          f"\"analysis\"")
     table, notes = factor_table(raw.get("factors"))
     avail = parse_curve(f"{loc} available", raw["available"], start, allow_spring=True)
     torques = []
