@@ -241,3 +241,14 @@ def test_library_input_errors_show_plain_numbers():
 def test_tables_piped_to_a_script_are_not_wrapped_to_80_columns():
     from bearingtrade.cli import common
     assert common._terminal_width() is None  # under pytest neither stderr nor stdin is a terminal
+
+
+def test_design_figures_say_what_they_assume():
+    # one bearing: the pair figures do not apply; a thermal preload change: the checks use the configured preload
+    r = run("torque", HINGE, "--json", "--set", "bearings=1")
+    notes = " ".join(strict_json(r.stdout)["design"]["notes"])
+    assert "this joint has 1 bearing(s)" in notes
+    r = run("torque", HINGE, "--json", "--set", "effects.thermal_preload.slope_N_per_K=10",
+            "--set", "conditions.temperature_C=40")
+    notes = " ".join(strict_json(r.stdout)["design"]["notes"])
+    assert "110 -> 310 N" in notes and "configured 110 N" in notes

@@ -81,6 +81,17 @@ def design_block(joint: Joint, inputs=None) -> dict[str, Any]:
     """
     d, checks = design_mod.joint_design(joint, inputs)
     notes = list(d.notes)
+    nb = int(np.asarray(joint.inputs["bearings"]).reshape(-1)[0])
+    if nb != 2:
+        notes.append(f"the pair figures (axial, radial and moment stiffness, gapping, launch loads) are those of one "
+                     f"preloaded pair of two bearings, as in Table 1; this joint has {nb} bearing(s), so they do not "
+                     f"apply as stated (the per-bearing contact figures do)")
+    if inputs is None and any(st.effect.kind == "input" for st in joint.effects):
+        f0 = float(np.asarray(joint.inputs["axial_preload_N"]).reshape(-1)[0])
+        f1 = float(np.asarray(joint.evaluate().inputs["axial_preload_N"]).reshape(-1)[0])
+        if abs(f1 - f0) > 1e-9 * max(abs(f0), 1.0):
+            notes.append(f"the input effects change the preload at the joint's conditions ({f0:.4g} -> {f1:.4g} N): "
+                         f"the friction uses {f1:.4g} N, the design checks above the configured {f0:.4g} N")
     free_ok = bool(np.all(d.free_angle_exists))
     if joint.contact_angle == "nominal":
         notes.append("the contact angle is read as the operating angle (the paper's reading); the free angle given is "
