@@ -64,20 +64,18 @@ def plot_design_map(report: dict[str, Any], path) -> Path:
     p0 = np.maximum(np.asarray(report["peak_pressure_inner_Pa"], dtype=float),
                     np.asarray(report["peak_pressure_outer_Pa"], dtype=float)) / 1e9
     k = np.asarray(report["axial_stiffness_N_per_m"], dtype=float) / 1e6
-    lv = _nice_levels(float(np.nanmin(p0)), float(np.nanmax(p0)))
-    if lv.size:
-        cs = ax.contour(beta, load, p0, levels=lv, colors="orange", linewidths=1.1, linestyles="--")
-        spots = _spots(cs, x=float(beta.min() + 0.8 * np.ptp(beta)))
-        _labels(ax).extend(_boxed(ax.clabel(cs, fmt=lambda v: f"p0 {v:g} GPa", fontsize=7, inline=False,
-                                            manual=spots or False)))
-        ax.plot([], [], "--", color="orange", label="peak contact pressure p0, exact Hertz [GPa]")
-    lk = _round_levels(max(float(np.nanmin(k)), 1e-9), float(np.nanmax(k)))
-    if lk.size:
-        ck = ax.contour(beta, load, k, levels=lk, colors="cyan", linewidths=1.1, linestyles=":")
-        spots = _spots(ck, y=float(load.min() + 0.88 * np.ptp(load)))
-        _labels(ax).extend(_boxed(ax.clabel(ck, fmt=lambda v: f"{v:g} N/um", fontsize=7, inline=False,
-                                            manual=spots or False)))
-        ax.plot([], [], ":", color="cyan", label="axial stiffness of the pair [N/um]")
+    def contours(values, levels, color, style, fmt, label, **where):
+        if not levels.size:
+            return
+        cs = ax.contour(beta, load, values, levels=levels, colors=color, linewidths=1.1, linestyles=style)
+        _labels(ax).extend(_boxed(ax.clabel(cs, fmt=fmt, fontsize=7, inline=False,
+                                            manual=_spots(cs, **where) or False)))
+        ax.plot([], [], style, color=color, label=label)
+    contours(p0, _nice_levels(float(np.nanmin(p0)), float(np.nanmax(p0))), "orange", "--",
+             lambda v: f"p0 {v:g} GPa", "peak contact pressure p0, exact Hertz [GPa]",
+             x=float(beta.min() + 0.8 * np.ptp(beta)))
+    contours(k, _round_levels(max(float(np.nanmin(k)), 1e-9), float(np.nanmax(k))), "cyan", ":",
+             lambda v: f"{v:g} N/um", "axial stiffness of the pair [N/um]", y=float(load.min() + 0.88 * np.ptp(load)))
     title = f"{report['joint']}: torque map with contact stress and stiffness"
     if "feasible" in report:
         feas = np.asarray(report["feasible"], dtype=float)
