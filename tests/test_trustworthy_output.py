@@ -252,3 +252,11 @@ def test_design_figures_say_what_they_assume():
             "--set", "conditions.temperature_C=40")
     notes = " ".join(strict_json(r.stdout)["design"]["notes"])
     assert "110 -> 310 N" in notes and "configured 110 N" in notes
+
+
+def test_a_lost_preload_is_warned_by_simulate_and_optimize_beta():
+    lost = ["--set", "effects.thermal_preload.slope_N_per_K=-10", "--set", "conditions.temperature_C=40"]
+    for args in (["optimize-beta", HINGE], ["simulate", HINGE]):
+        r = run(*args, *lost, "--json")
+        assert r.exit_code == 0, (args, r.stderr)
+        assert any("whole preload" in w for w in strict_json(r.stdout)["warnings"]), args

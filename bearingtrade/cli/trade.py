@@ -298,6 +298,7 @@ def optimize_beta(config: ConfigArg = None,
     outs = check({"--write": write}, [config], joint, force=["--write"] if force else [])
     write = outs["--write"]
     r = optimize_report(joint, scales, objective, target, (lo, hi))
+    show_warnings(r["warnings"])
     first = r["optima"][0]
     if write:
         if first["contact_angle_deg"] is None:

@@ -14,7 +14,7 @@ from ..errors import BearingtradeError
 from ..mechanics import friction
 from ..model import FLAG_BITS, Joint, eq37_coefficients, flag_warnings, flags_at, model_warnings
 from ..model.design import DESIGN_COLUMNS
-from ..spec import INPUTS, breakaway_angle_error, implausible_warnings
+from ..spec import INPUTS, PRELOAD_FLOOR_N, breakaway_angle_error, implausible_warnings
 from ..studies import constrained, sweeps
 from ..units import NM_PER_OZIN
 from . import design as design_rep
@@ -261,9 +261,22 @@ def optimize_report(joint: Joint, scales: Sequence[float], objective: str = "non
     return {"joint": joint.name, "config": joint.label, "identity": identity(joint),
             "objective": ANGLE_OBJECTIVE if objective == "nondimensional" else constrained.OBJECTIVES[objective],
             "objective_name": objective, "contact_angle": joint.contact_angle,
-            "limits": design_rep.limits_summary(joint), "warnings": implausible_warnings(joint.inputs),
+            "limits": design_rep.limits_summary(joint), "warnings": implausible_warnings(joint.inputs)
+            + _lost_preload_warning(joint),
             "contact_angle_deg": first["contact_angle_deg"], "nondimensional_torque": first["nondimensional_torque"],
             "torque_Nm": first["torque_Nm"], "optima": optima}
+
+
+def _lost_preload_warning(joint: Joint) -> list[str]:
+    """A warning when the joint's input effects take its whole preload away at its conditions."""
+    if not any(st.effect.kind == "input" for st in joint.effects):
+        return []
+    f = float(np.asarray(joint.evaluate().inputs["axial_preload_N"]).reshape(-1)[0])
+    if f > PRELOAD_FLOOR_N:
+        return []
+    return ["an input effect (e.g. thermal_preload at these conditions) takes the whole preload away: the bearings "
+            "unload and the joint is loose, which this preloaded-bearing model does not describe; the optimum found "
+            "is that of a vanishing preload"]
 
 
 def breakaway_report(joint: Joint, measured_deg: Sequence[float] | None = None) -> dict[str, Any]:
