@@ -16,7 +16,8 @@ from typing import Any
 import numpy as np
 
 from ..effects import EffectSetting
-from ..spec import INPUTS, PRELOAD_FLOOR_N
+from ..model.checks import lost_preload_warning, preload_lost
+from ..spec import INPUTS
 from .noise import LACK_OF_FIT_ALPHA
 from .problem import Problem
 from .residuals import residual_structure
@@ -399,12 +400,9 @@ def compare(problem: Problem) -> dict[str, Any]:
              for i in order]
     band = uncertainty_band(problem)
     trends = [f for f in struct.findings if f["test"] == "kruskal"]
-    ev_inputs = getattr(ev, "inputs", None) or {}  # a trace's prediction (bins) carries no per-row inputs
-    lost = (int(np.count_nonzero(np.broadcast_to(np.asarray(ev_inputs["axial_preload_N"], dtype=float), pred.shape)
-                                 <= PRELOAD_FLOOR_N)) if "axial_preload_N" in ev_inputs else 0)
-    lost_note = ([f"at {lost} of {problem.n} rows an input effect (e.g. thermal_preload at those conditions) takes the "
-                  f"whole preload away: the bearings unload, which this preloaded-bearing model does not describe, and "
-                  f"its prediction there is the friction of a vanishing preload"] if lost else [])
+    # a trace's prediction (bins) carries no per-row inputs
+    lost = int(np.count_nonzero(np.broadcast_to(preload_lost(getattr(ev, "inputs", None) or {}), pred.shape)))
+    lost_note = [lost_preload_warning(lost, problem.n, "rows")] if lost else []
     return {
         **problem.summary(), "metrics": m, "fitness": fitness.to_dict(), "structure": struct.to_dict(),
         "outliers": {k: v for k, v in outl.items() if k != "index"}, "unit_hint": hint,

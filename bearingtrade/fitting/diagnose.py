@@ -337,6 +337,7 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
     final = verdict.pop("_final")
     if retune is not None:  # the values of the model the verdict rests on (with the named effect, if any)
         retune["values"] = _retune_parts(retune, final)
+        retune["text"] = _retune_sentence(retune, final) if retune["significant"] else ""
     outl = listed_outliers(problem, final)
     if outl["rows"] and not robust:
         verdict["message"] += (f" {len(outl['rows'])} row(s) are outliers of that model ({outl['rule']}): lines "
@@ -382,33 +383,21 @@ def _retune(problem: Problem, configured: FitResult | None, null: FitResult, ref
             ) -> dict[str, Any] | None:
     """Do these data want other values for the effects already in the joint? (Every candidate refits them.)
 
-    Returns None without fitted existing effects; else the configured and refitted values, the BIC
-    gain of refitting them (``significant`` at :data:`EVIDENCE_STRONG`), both models' lack of fit,
-    and a sentence.
+    Returns None without fitted existing effects; else the configured values, the BIC gain of
+    refitting them (``significant`` at :data:`EVIDENCE_STRONG`) and the configured model's lack of
+    fit. ``values`` and ``text`` are those of the model the verdict rests on, set by :func:`diagnose`.
     """
     if configured is None:
         return None
     gain = configured.bic - null.bic
-    params, errs = null.params(), null.errors()
-    parts = []
-    for st in refit_existing:
-        for name, value in params.get(st.name, {}).items():
-            se = errs.get(st.name, {}).get(name)
-            was = st.params.get(name, st.effect.params[name].default if name in st.effect.params else math.nan)
-            parts.append(f"{st.name}.{name} = {value:.4g}" + (f" +/- {se:.2g}" if se is not None else "")
-                         + f" (configured {was:.4g})")
-    significant = bool(gain >= EVIDENCE_STRONG)
-    configured_values = {f"{st.name}.{k}": float(v) for st in refit_existing for k, v in st.params.items()
-                         if k in st.effect.fitted_params}
     f = configured.fitness
     as_is = (f" As configured, the model leaves {f.ratio_to_noise:.2g} times the noise ({f.text})."
              if problem.floor.exists and f.passes is False else "")
-    text = (f"The effects already in the joint ({', '.join(s.name for s in refit_existing)}) are refitted with every "
-            f"candidate, and these data want other values: {'; '.join(parts)}, which improves the BIC by {gain:.1f} "
-            f"over the configured values.{as_is}" if significant else "")
-    return {"significant": significant, "bic_gain": gain, "values": parts, "configured_fitness": f.to_dict(),
-            "text": text, "configured": configured_values, "effects": [st.name for st in refit_existing],
-            "as_is": as_is}
+    return {"significant": bool(gain >= EVIDENCE_STRONG), "bic_gain": gain, "values": [],
+            "configured_fitness": f.to_dict(), "text": "",
+            "configured": {f"{st.name}.{k}": float(v) for st in refit_existing for k, v in st.params.items()
+                           if k in st.effect.fitted_params},
+            "effects": [st.name for st in refit_existing], "as_is": as_is}
 
 
 def _retune_parts(retune: dict, final: FitResult) -> list[str]:

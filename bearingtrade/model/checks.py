@@ -76,11 +76,41 @@ def point_flags(evaluation, ball_radius_m) -> dict[str, np.ndarray]:
     with np.errstate(invalid="ignore", divide="ignore"):
         eps = np.broadcast_to(np.asarray(ev.contact.epsilon), shape)
         invalid = (np.zeros(shape, dtype=bool) if ev.invalid is None else np.broadcast_to(ev.invalid, shape))
-        lost = np.broadcast_to(np.asarray(ev.inputs["axial_preload_N"], dtype=float) <= PRELOAD_FLOOR_N, shape)
+        lost = np.broadcast_to(preload_lost(ev.inputs), shape)
         return {"invalid_input": np.asarray(invalid),
                 "large_contact": ~invalid & (ratio > CONTACT_SIZE_LIMIT),
                 "saturated_spin": ~invalid & (eps >= 0.5),
                 "preload_lost": ~invalid & lost}
+
+
+def preload_lost(inputs) -> np.ndarray:
+    """Where input effects took the whole preload away (``axial_preload_N`` at the floor) [bool].
+
+    Parameters
+    ----------
+    inputs : mapping
+        The inputs the model used (``Evaluation.inputs``, after the input effects) [their units].
+    """
+    return np.asarray(inputs.get("axial_preload_N", np.inf), dtype=float) <= PRELOAD_FLOOR_N
+
+
+def lost_preload_warning(lost: int, total: int, unit: str = "points", where: str = "") -> str:
+    """The warning for ``lost`` of ``total`` evaluations (draws, rows, samples) whose preload was taken away.
+
+    Parameters
+    ----------
+    lost, total : int
+        Evaluations concerned, and evaluated [-]; ``total == 1`` speaks of the joint itself.
+    unit : str
+        What was evaluated ("draws", "rows", "samples", "model runs").
+    where : str
+        Appended to the count (e.g. " at -40 degC").
+    """
+    share = f"{lost} of {total} {unit} ({100 * lost / total:.3g} %){where} lose" if total > 1 else \
+        f"the joint{where} loses"
+    return (f"{share} the whole preload (an input effect such as thermal_preload takes it away): the bearings unload "
+            f"and the joint is loose there, which this preloaded-bearing model does not describe; the torque there "
+            f"is that of a vanishing preload")
 
 
 def flag_mask(flags: dict[str, np.ndarray]) -> np.ndarray:

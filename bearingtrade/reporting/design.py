@@ -74,10 +74,11 @@ def grade_allowables(grade: str | None) -> list[dict[str, Any]]:
     return out
 
 
-def design_block(joint: Joint, inputs=None) -> dict[str, Any]:
+def design_block(joint: Joint, inputs=None, evaluation=None) -> dict[str, Any]:
     """The ``design`` block of the torque report: exact contacts, angles, stiffness, gapping, limit checks.
 
-    ``inputs``: the inputs to check (default the joint's, as configured).
+    ``inputs``: the inputs to check (default the joint's, as configured). ``evaluation``: the joint's
+    own evaluation when the caller has it (to say whether input effects changed the preload).
     """
     d, checks = design_mod.joint_design(joint, inputs)
     notes = list(d.notes)
@@ -88,7 +89,8 @@ def design_block(joint: Joint, inputs=None) -> dict[str, Any]:
                      f"apply as stated (the per-bearing contact figures do)")
     if inputs is None and any(st.effect.kind == "input" for st in joint.effects):
         f0 = float(np.asarray(joint.inputs["axial_preload_N"]).reshape(-1)[0])
-        f1 = float(np.asarray(joint.evaluate().inputs["axial_preload_N"]).reshape(-1)[0])
+        ev = evaluation if evaluation is not None else joint.evaluate()
+        f1 = float(np.asarray(ev.inputs["axial_preload_N"]).reshape(-1)[0])
         if abs(f1 - f0) > 1e-9 * max(abs(f0), 1.0):
             notes.append(f"the input effects change the preload at the joint's conditions ({f0:.4g} -> {f1:.4g} N): "
                          f"the friction uses {f1:.4g} N, the design checks above the configured {f0:.4g} N")

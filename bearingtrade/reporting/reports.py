@@ -14,7 +14,8 @@ from ..errors import BearingtradeError
 from ..mechanics import friction
 from ..model import FLAG_BITS, Joint, eq37_coefficients, flag_warnings, flags_at, model_warnings
 from ..model.design import DESIGN_COLUMNS
-from ..spec import INPUTS, PRELOAD_FLOOR_N, breakaway_angle_error, implausible_warnings
+from ..model.checks import lost_preload_warning, preload_lost
+from ..spec import INPUTS, breakaway_angle_error, implausible_warnings
 from ..studies import constrained, sweeps
 from ..units import NM_PER_OZIN
 from . import design as design_rep
@@ -85,7 +86,7 @@ def torque_report(joint: Joint) -> dict[str, Any]:
     f = lambda x: float(np.asarray(x))  # noqa: E731
     total = f(e.torque_Nm)
     a1, a2, a3 = eq37_coefficients(e.inputs, c) or (None, None, None)
-    design = design_rep.design_block(joint)
+    design = design_rep.design_block(joint, evaluation=e)
     return {
         "joint": joint.name, "config": joint.label, "identity": identity(joint), "kinematics": joint.kinematics,
         "hertz": joint.hertz,
@@ -271,12 +272,7 @@ def _lost_preload_warning(joint: Joint) -> list[str]:
     """A warning when the joint's input effects take its whole preload away at its conditions."""
     if not any(st.effect.kind == "input" for st in joint.effects):
         return []
-    f = float(np.asarray(joint.evaluate().inputs["axial_preload_N"]).reshape(-1)[0])
-    if f > PRELOAD_FLOOR_N:
-        return []
-    return ["an input effect (e.g. thermal_preload at these conditions) takes the whole preload away: the bearings "
-            "unload and the joint is loose, which this preloaded-bearing model does not describe; the optimum found "
-            "is that of a vanishing preload"]
+    return [lost_preload_warning(1, 1)] if preload_lost(joint.evaluate().inputs).any() else []
 
 
 def breakaway_report(joint: Joint, measured_deg: Sequence[float] | None = None) -> dict[str, Any]:

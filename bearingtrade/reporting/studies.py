@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..model import Joint
-from ..spec import PRELOAD_FLOOR_N
+from ..model.checks import lost_preload_warning, preload_lost
 from ..studies import margin as M
 from ..studies import sensitivity as S
 from ..studies import uncertainty as U
@@ -39,14 +39,9 @@ MAX_MARGIN_DRAWS = 2 ** 22
 MARGIN_TEMPERATURES = 9
 
 
-def _lost_note(lost: int, total: int, where: str = "") -> list[str]:
+def _lost_note(lost: int, total: int, where: str = "", unit: str = "draws") -> list[str]:
     """The warning for draws (or the one nominal point) whose whole preload an input effect took away."""
-    if not lost:
-        return []
-    share = f"{lost} of {total} draws ({100 * lost / total:.3g} %)" if total > 1 else "the nominal joint"
-    return [f"{share}{where} lose the whole preload (an input effect such as thermal_preload takes it away): the "
-            f"bearings unload and the joint is loose there, which this preloaded-bearing model does not describe; "
-            f"those draws carry the friction of a vanishing preload"]
+    return [lost_preload_warning(lost, total, unit, where)] if lost else []
 
 
 def _failed_note(joint: Joint, s, summary: dict[str, Any]) -> str:
@@ -288,7 +283,7 @@ def sensitivity_report(joint: Joint, n: int = DEFAULT_SOBOL_BASE, method: str = 
     tor = S.tornado(torque, items, ends="band")
     notes = list(sob["notes"])
     warnings = _common_notes(joint) + list(tor["notes"])
-    warnings += [w.replace(" draws (", " model runs (") for w in _lost_note(lost[0], max(lost[1], 1))]
+    warnings += _lost_note(lost[0], max(lost[1], 1), unit="model runs")
     units = {}
     for it in items:
         for name in it.names:
@@ -401,7 +396,7 @@ def margin_report(joint: Joint, percentile: float = 99.865, n: int | None = None
                          "ci_low_Nm": p["ci_low"], "ci_high_Nm": p["ci_high"], "flag": p["flag"]})
         else:
             ev = j.evaluate()
-            lost[t] = int(float(ev.inputs["axial_preload_N"]) <= PRELOAD_FLOOR_N)
+            lost[t] = int(np.count_nonzero(preload_lost(ev.inputs)))
             rows.append({"temperature_C": None if t is None else float(t), "torque_Nm": float(ev.torque_Nm),
                          "ci_low_Nm": None, "ci_high_Nm": None, "flag": None})
     hit = {t: k for t, k in lost.items() if k}

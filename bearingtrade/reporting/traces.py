@@ -15,7 +15,8 @@ from ..errors import DataError
 from ..fitting.traces import Kinematics, LoopStats, fit_dahl, kinematics, loop_statistics, loop_table
 from ..mechanics.dahl import dahl_cycle_energy, dahl_reversal_torque
 from ..model.trace import TraceEvaluation, trace_torque
-from ..spec import INPUTS, PRELOAD_FLOOR_N, present_keys
+from ..model.checks import lost_preload_warning, preload_lost
+from ..spec import INPUTS, present_keys
 from .reports import identity
 
 #: Most samples one simulated history may have.
@@ -67,13 +68,9 @@ def _model_warnings(model: TraceEvaluation, coulomb: str, cause: str = "") -> li
     if model.floored:
         out.append(f"the model's steady torque is below zero at {model.floored} samples{cause}: raised to a tiny "
                    f"positive value there for the Dahl model")
-    preload = np.asarray(model.steady.inputs.get("axial_preload_N", np.inf), dtype=float)
-    lost = int(np.count_nonzero(preload <= PRELOAD_FLOOR_N))
-    if lost:
-        out.append(f"an input effect (e.g. thermal_preload at these conditions) takes the whole preload away"
-                   + (f" at {lost} samples" if preload.size > 1 else "") + ": the bearings unload and the joint is "
-                   "loose, which this preloaded-bearing model does not describe; the torque there is that of a "
-                   "vanishing preload")
+    lost = preload_lost(model.steady.inputs)
+    if lost.any():
+        out.append(lost_preload_warning(int(np.count_nonzero(lost)), int(lost.size), "samples"))
     return out
 
 

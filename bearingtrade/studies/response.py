@@ -32,7 +32,8 @@ from ..effects import EffectSetting
 from ..mechanics import friction
 from ..model import Evaluation, Joint, evaluate
 from ..model.design import joint_design
-from ..spec import INPUTS, PRELOAD_FLOOR_N
+from ..model.checks import preload_lost
+from ..spec import INPUTS
 from .distributions import CorrelatedNormal, Distribution
 
 #: A design check: its name and ``passes(evaluation) -> bool array`` (True where the draw passes), or a
@@ -112,7 +113,7 @@ def joint_response(joint: Joint, checks: Sequence[Check] = (), limits: bool = Fa
     A function of ``{name: array of n draws}`` (input keys [their units], ``effect.param`` [the
     parameter's unit], condition names [their units]) returning arrays of n: ``torque_Nm``
     [N*m], ``gravity_ratio`` [-], ``preload_lost`` (1.0 where an input effect took the whole
-    preload away, :data:`bearingtrade.spec.PRELOAD_FLOOR_N`) and one ``check:NAME`` per check (1.0 pass, 0.0 fail, NaN where
+    preload away, :func:`bearingtrade.model.checks.preload_lost`) and one ``check:NAME`` per check (1.0 pass, 0.0 fail, NaN where
     the model could not evaluate the draw).
 
     Notes
@@ -138,7 +139,7 @@ def joint_response(joint: Joint, checks: Sequence[Check] = (), limits: bool = Fa
         ev = evaluate(inputs, **joint.model_options, effects=effects, conditions=conditions)
         torque = np.asarray(ev.torque_Nm, dtype=float)
         cap = friction.gravity_torque_capacity(ev.inputs["cg_radius_m"], ev.inputs["moving_mass_kg"])
-        lost = np.asarray(ev.inputs["axial_preload_N"], dtype=float) <= PRELOAD_FLOOR_N
+        lost = preload_lost(ev.inputs)
         out = {"torque_Nm": torque, "gravity_ratio": torque / cap,
                "preload_lost": np.where(np.isfinite(torque), np.broadcast_to(lost, torque.shape), False).astype(float)}
         sets = [check(ev) if callable(check) else {check[0]: check[1](ev)} for check in checks]
