@@ -640,7 +640,9 @@ def kinematics(time_s: np.ndarray, angle_deg: np.ndarray, *, threshold_deg: floa
 def check_torque(kin: Kinematics, torque_Nm: np.ndarray, where: str = "", steady_fraction: float = 0.5) -> list[str]:
     """Refuse a torque column a trace cannot use; return flags for doubtful ones.
 
-    Rules: all zero -> refused. The median torque over the second half of each stroke
+    Rules: all zero -> refused; a steady torque (the median below) of exactly zero in every
+    stroke, or in every stroke of one direction (a dead channel with a stray sample) -> refused:
+    its loop width would be no measurement. The median torque over the second half of each stroke
     (by rotation) must follow the direction (positive while the angle increases). If it
     has the same sign in strokes of both directions the column is unsigned (a magnitude)
     or dominated by a bias -> refused; opposite in every stroke -> the sign convention is
@@ -667,6 +669,16 @@ def check_torque(kin: Kinematics, torque_Nm: np.ndarray, where: str = "", steady
     travel = _stroke_travel(kin)
     steady = _steady_medians(kin, y, travel, steady_fraction)
     ok = np.isfinite(steady) & (steady != 0)
+    known = np.isfinite(steady)
+    dead = [d for d in (1, -1) if np.any(known & (kin.stroke_direction == d)) and not np.any(ok & (kin.stroke_direction == d))]
+    if dead:
+        nonzero = np.flatnonzero(y != 0)
+        side = ("in every stroke" if len(dead) == 2 else
+                f"in every stroke with angle_deg {'increasing' if dead[0] > 0 else 'decreasing'}")
+        raise DataError(f"{where}the steady torque is exactly zero {side} (the torque is non-zero on "
+                        f"{nonzero.size} of {y.size} rows, the first on {_where(kin.lines, int(nonzero[0]))}): a "
+                        f"friction torque opposes the motion both ways, so a loop width or steady torque from this "
+                        f"column would not be a measurement; check that the torque channel was recording")
     if not ok.any():
         return []
     s, d = np.sign(steady[ok]), kin.stroke_direction[ok]

@@ -193,6 +193,14 @@ def joint_from_dict(raw: dict[str, Any], path: Path | None = None, extra_plugins
     name = text["name"]
     if cross_rule_errors(inputs):
         raise ConfigError(cross_rule_message(inputs, where))
+    if inputs["sliding_mu"] == 0 and inputs["hysteresis_loss_factor"] == 0:
+        # the frictionless limit: refused rather than answered (see docs/errors.md, "The zero-friction limit")
+        raise ConfigError(f"{where}[friction] sliding_mu = 0 with [material] hysteresis_loss_factor = 0 is a "
+                          f"frictionless joint: the spin and conformity torques scale with sliding_mu (Eq. 35, terms 1 and 2) "
+                          f"and the hysteresis torque with hysteresis_loss_factor (term 3), so the model's torque is "
+                          f"exactly 0 at every preload and angle, and no optimum angle, breakaway angle, margin "
+                          f"ratio or sensitivity is defined; give at least one of them a value > 0 (the paper's "
+                          f"Table 1: sliding_mu = 0.3, hysteresis_loss_factor = 5e-4)")
 
     options = {"kinematics": "cage", "hertz": "circular", "contact_angle": "nominal"}
     for key, value in raw.get("model", {}).items():
@@ -210,6 +218,10 @@ def joint_from_dict(raw: dict[str, Any], path: Path | None = None, extra_plugins
     files = plugins.get("files", [])
     if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
         raise ConfigError(f"{where}[plugins] files must be a list of file names")
+    for i, f in enumerate(files):
+        if not f.strip():
+            raise ConfigError(f"{where}[plugins] files: item {i + 1} of {len(files)} is an empty file name "
+                              f"({f!r}); give the path of a Python file of effects, or remove the item")
     base = path.parent if path else Path.cwd()
     plugin_files = [(base / f) for f in files] + [Path(f) for f in extra_plugins]
     registry = build_registry(plugin_files)

@@ -37,11 +37,11 @@ from ..spec import INPUTS, breakaway_angle_error, cross_rule_errors
 from ..units import NM_PER_OZIN, torque_magnitude_error
 from .outputs import write_text
 from .table import Table, read_table
-from .traces import is_trace, read_trace
+from .traces import TORQUE_SIGMA_COLUMNS, check_sigma, is_trace, read_trace
 
 MEASURED_COLUMNS = ("torque_Nm", "torque_ozin", "breakaway_deg")
 #: Uncertainty columns and their factor to N*m (None: an angle, propagated through Eq. 41).
-SIGMA_COLUMNS = {"torque_sigma_Nm": 1.0, "torque_sigma_ozin": NM_PER_OZIN, "breakaway_sigma_deg": None}
+SIGMA_COLUMNS = {**TORQUE_SIGMA_COLUMNS, "breakaway_sigma_deg": None}
 #: Two measured columns in one row must agree to this relative tolerance (rounding of the data).
 AGREEMENT_RTOL = 0.01
 #: Largest magnitude a numeric cell may have (1e308 would overflow the model): refused with the range.
@@ -172,21 +172,17 @@ def read_measurements(path: str | Path, joint, *, delimiter: str | None = None,
     sigma = None
     sigma_column = given[0] if given else None
     if sigma_column:
-        s = _numbers(table, sigma_column)
-        i = _first(~(s > 0))
-        if i is not None:
-            raise DataError(f"{p}: line {int(lines[i])}, column {sigma_column!r}: uncertainty must be > 0, "
-                            f"not {s[i]:g}")
+        s = check_sigma(p, lines, sigma_column, _numbers(table, sigma_column), SIGMA_COLUMNS[sigma_column])
         if sigma_column == "breakaway_sigma_deg":
             if angle is None:
                 raise DataError(f"{p}: column 'breakaway_sigma_deg' needs a 'breakaway_deg' column; for torques "
                                 f"give torque_sigma_Nm or torque_sigma_ozin")
             sigma = breakaway_torque_sigma(capacity, angle, s)
+            bad = torque_magnitude_error(sigma, allow_zero=False)
+            if bad is not None:
+                raise DataError(f"{p}: line {int(lines[bad[0]])}, column {sigma_column!r}: the uncertainty {bad[1]}")
         else:
-            sigma = s * SIGMA_COLUMNS[sigma_column]
-        bad = torque_magnitude_error(sigma, allow_zero=False)
-        if bad is not None:
-            raise DataError(f"{p}: line {int(lines[bad[0]])}, column {sigma_column!r}: the uncertainty {bad[1]}")
+            sigma = s
     return Measurements(path=p, torque_Nm=torque, measured_column=primary, sigma_Nm=sigma, overrides=overrides,
                         conditions=conditions, labels=labels, lines=lines, notes=notes, sigma_column=sigma_column,
                         angle_deg=angle, gravity_capacity_Nm=capacity)

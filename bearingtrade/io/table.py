@@ -53,9 +53,11 @@ tables for every file the fast path accepts (tested).
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import math
+import sys
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -64,6 +66,7 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import DataError
+from ..files import encoding_error, wide_encoding
 
 #: Delimiters a table may use, with the names messages give them.
 DELIMITER_NAMES = {",": "comma", ";": "semicolon", "\t": "tab"}
@@ -75,6 +78,8 @@ DECIMAL_NAMES = {".": "decimal point", ",": "decimal comma"}
 MAX_MAGNITUDE = 1e100
 #: How messages name the two dialect options (the CLI spells them the same way).
 OPTION = {"delimiter": "--delimiter", "decimal": "--decimal"}
+#: Longest column name accepted (after stripping): longer is a corrupt header, and would flood every message.
+MAX_NAME_CHARS = 200
 #: Rows parsed per chunk by the exact path (bounds its memory).
 CHUNK_ROWS = 1 << 16
 
@@ -421,6 +426,9 @@ def _check_header(p: Path, header: list[str]) -> None:
     for i, name in enumerate(header):
         if not name:
             raise DataError(f"{p}: column {i + 1} of the header has no name")
+        if len(name) > MAX_NAME_CHARS:
+            raise DataError(f"{p}: column {i + 1} of the header is a name of {len(name)} characters "
+                            f"({name[:40]!r}...); a column name has at most {MAX_NAME_CHARS}")
         if name in seen:
             raise DataError(f"{p}: duplicate column {name!r} in the header")
         seen.add(name)
@@ -469,13 +477,18 @@ def read_table(path: str | Path, *, delimiter: str | None = None, decimal: str |
     """
     p = Path(path)
     raw = _read_bytes(p)
+    encoding_note = None
     if raw.startswith(_BOM):
         raw = raw[3:]
+    elif b"\x00" in raw[:4096] and (wide := wide_encoding(raw)) is not None:
+        # UTF-16/32 (an Excel "Unicode text" export): certain from its mark or NUL pattern, so read it
+        raw = raw.decode(wide[1]).lstrip("\ufeff").encode("utf-8")
+        encoding_note = f"read as {wide[0]} text ({wide[2]})"
     if not raw.isascii():
         try:
             raw.decode("utf-8")
         except UnicodeDecodeError as exc:
-            raise DataError(f"{p}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+            raise DataError(encoding_error(raw, p, exc, wide_ok=True)) from None
     buf = raw.replace(b"\r\n", b"\n").replace(b"\r", b"\n") if b"\r" in raw else raw
     found = _find_header(buf)
     if found is None:
@@ -485,13 +498,30 @@ def read_table(path: str | Path, *, delimiter: str | None = None, decimal: str |
     delim, dec = _choose_dialect(p, header_line, h + 1, delimiter, decimal)
     mag = math.inf if max_magnitude is None else float(max_magnitude)
     table = None
-    if b'"' not in buf and b"\x00" not in buf:
-        table = _fast(p, buf, h, h_end, header_line, delim, dec, list(first), mag)
-    if table is None:
-        table = _exact(p, raw.decode("utf-8"), h + 1, delim, dec, list(first), mag)
+    with _field_limit(len(buf)):  # a cell may be as long as the file (a 200 000-character header name)
+        if b'"' not in buf and b"\x00" not in buf:
+            table = _fast(p, buf, h, h_end, header_line, delim, dec, list(first), mag)
+        if table is None:
+            table = _exact(p, raw.decode("utf-8"), h + 1, delim, dec, list(first), mag)
+    if encoding_note:
+        table.notes.append(encoding_note)
     if table.dialect != Dialect():
         table.notes.append(f"read as {table.dialect.describe()}")
     return table
+
+
+@contextlib.contextmanager
+def _field_limit(size: int):
+    """Let :mod:`csv` read cells up to ``size`` characters (its default limit is 131 072), then restore it.
+
+    The text is already in memory, so no cell can be longer than it: the raised limit costs nothing.
+    """
+    old = csv.field_size_limit()
+    csv.field_size_limit(max(old, min(size + 1, sys.maxsize)))
+    try:
+        yield
+    finally:
+        csv.field_size_limit(old)
 
 
 def _find_header(buf: bytes) -> tuple[int, int, int] | None:

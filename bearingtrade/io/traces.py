@@ -43,6 +43,48 @@ DERIVED_COLUMNS = ("rotation_deg", "speed_deg_s", "direction")
 AGREEMENT_RTOL = 0.01
 
 
+#: Torque-uncertainty columns and their factor to N*m (tables and traces alike).
+TORQUE_SIGMA_COLUMNS = {"torque_sigma_Nm": 1.0, "torque_sigma_ozin": NM_PER_OZIN}
+
+
+def check_sigma(path: Path, lines: np.ndarray, column: str, values: np.ndarray, factor: float | None) -> np.ndarray:
+    """An uncertainty column checked as one rule for tables and traces: every value > 0, a torque in range.
+
+    Parameters
+    ----------
+    path, lines
+        The file and the line of each row (for messages).
+    column : str
+        The column's name.
+    values : ndarray
+        Its values, in the column's unit.
+    factor : float or None
+        Factor to N*m, or None for an angle (``breakaway_sigma_deg``: only the sign is checked here).
+
+    Returns
+    -------
+    ndarray
+        The uncertainty [N*m] (``values`` itself for an angle).
+
+    Raises
+    ------
+    DataError
+        naming the file, line and column: a zero, negative or NaN uncertainty, or one outside
+        the torques a rig measures.
+    """
+    bad = np.flatnonzero(~(values > 0))
+    if bad.size:
+        i = int(bad[0])
+        raise DataError(f"{path}: line {int(lines[i])}, column {column!r}: uncertainty must be > 0, not {values[i]:g}")
+    if factor is None:
+        return values
+    sigma = values * factor
+    found = torque_magnitude_error(sigma, allow_zero=False)
+    if found is not None:
+        raise DataError(f"{path}: line {int(lines[found[0]])}, column {column!r}: the uncertainty {found[1]}")
+    return sigma
+
+
 def is_trace(columns: Sequence[str]) -> bool:
     """True when the columns make a trace: both ``time_s`` and ``angle_deg``.
 
@@ -103,7 +145,70 @@ def _motion_table(p: Path, delimiter: str | None, decimal: str | None, first: li
     for c in TRACE_COLUMNS:
         if c in table.text:
             raise DataError(f"{p}: column {c!r} holds no numbers (first cell {str(table.text[c][0])!r})")
+    angle, note = unwrap_angle(table.numeric["angle_deg"], table.lines, f"{p}: ")
+    if note:
+        table.numeric["angle_deg"] = angle
+        table.notes.append(note)
     return table
+
+
+#: A step of more than half a turn between two samples cannot be motion (36 000 deg/s at 200 Hz): a wrap.
+WRAP_STEP_DEG = 180.0
+
+
+def unwrap_angle(angle_deg: np.ndarray, lines: np.ndarray, where: str = "") -> tuple[np.ndarray, str]:
+    """An angle that wraps at +/-180 deg or 0/360 deg made continuous, with a note; or a refusal.
+
+    An encoder read modulo one turn jumps by about 360 deg where it wraps: read as motion that
+    is a reversal pair per wrap (11 reversals where the rig made 3). Rule: a step of more than
+    :data:`WRAP_STEP_DEG` between two samples is a wrap when the angle stays within one turn
+    (``ptp <= 360 deg``) and, once unwrapped (:func:`numpy.unwrap`, period 360 deg), no step
+    left is larger than twice the largest step elsewhere in the trace. Otherwise the jump is no
+    wrap and no motion either, and the trace is refused naming its lines.
+
+    Parameters
+    ----------
+    angle_deg : ndarray
+        The joint angle as read [deg].
+    lines : ndarray
+        File line of each sample (for messages).
+    where : str
+        Message prefix (the file).
+
+    Returns
+    -------
+    (ndarray, str)
+        The continuous angle [deg] and a note ("" when the angle does not wrap: then the input itself).
+
+    Raises
+    ------
+    DataError
+        A jump of more than half a turn that is not a wrap.
+    """
+    x = np.asarray(angle_deg, dtype=float)
+    if x.size < 2:
+        return x, ""
+    dx = np.diff(x)
+    jump = np.abs(dx) > WRAP_STEP_DEG
+    if not jump.any():
+        return x, ""
+    j = np.flatnonzero(jump)
+    first = int(j[0])
+    span = f"between line {int(lines[first])} and line {int(lines[first + 1])}"
+    u = np.unwrap(x, period=360.0)
+    du = np.abs(np.diff(u))
+    calm = np.abs(dx[~jump])
+    limit = 2.0 * float(calm.max()) if calm.size else 0.0
+    if float(np.ptp(x)) > 360.0 * (1 + 1e-9) or np.any(du[j] > limit):
+        k = int(j[np.argmax(du[j])]) if np.any(du[j] > limit) else first
+        raise DataError(f"{where}angle_deg jumps by {dx[k]:+.4g} deg between line {int(lines[k])} and line "
+                        f"{int(lines[k + 1])}: more than half a turn in one sample is no motion a rig makes, and it "
+                        f"is no clean wrap at +/-180 or 0/360 deg either (the angle spans {np.ptp(x):.4g} deg); "
+                        f"check the encoder column there")
+    at = "0/360" if x.min() >= 0 else "+/-180"
+    note = (f"angle_deg wraps at {at} deg ({j.size} jump(s) of a full turn, the first {span}): unwrapped to a "
+            f"continuous angle ({u.min():.4g} to {u.max():.4g} deg) before the reversals were found")
+    return u, note
 
 
 def read_trace(path: str | Path, *, delimiter: str | None = None, decimal: str | None = None,
@@ -165,6 +270,16 @@ def read_trace(path: str | Path, *, delimiter: str | None = None, decimal: str |
             i = int(bad[0])
             raise DataError(f"{where}line {int(table.lines[i])}: torque_Nm and torque_ozin disagree "
                             f"({torque[i]:.4g} vs {other[i]:.4g} N*m); keep one of them")
+    sigmas = [c for c in TORQUE_SIGMA_COLUMNS if c in table.header]
+    if len(sigmas) > 1:
+        raise DataError(f"{where}give one uncertainty column, not {' and '.join(sigmas)}")
+    if "breakaway_sigma_deg" in table.header:
+        raise DataError(f"{where}a trace measures torque: give its uncertainty as torque_sigma_Nm or "
+                        f"torque_sigma_ozin, not breakaway_sigma_deg")
+    for c in sigmas:
+        if c in table.text:
+            raise DataError(f"{where}line {int(table.lines[0])}, column {c!r}: {str(table.text[c][0])!r} is not a number")
+        check_sigma(p, table.lines, c, table.numeric[c], TORQUE_SIGMA_COLUMNS[c])
     kin = kinematics(table.numeric["time_s"], table.numeric["angle_deg"], threshold_deg=threshold_deg,
                      smooth_samples=smooth_samples, speed_window_s=speed_window_s, gap_factor=gap_factor,
                      lines=table.lines, where=where)

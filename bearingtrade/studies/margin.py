@@ -466,6 +466,13 @@ def _parse_drive(raw: Mapping[str, Any], bearing_torque_Nm: Any, where: str) -> 
                           f"\"analysis\"")
     table, notes = factor_table(raw.get("factors"))
     avail = parse_curve(f"{loc} available", raw["available"], start, allow_spring=True)
+    given = (avail.constant_Nm,) if not avail.angles_deg and avail.spring is None else avail.torques_Nm
+    bad = next((i for i, v in enumerate(given) if not v > 0), None)
+    if bad is not None:
+        key = f"{loc} available" + (f" torque_Nm[{bad}]" if avail.angles_deg else "")
+        raise ConfigError(f"{key} = {given[bad]:g}: the available driving torque must be > 0 N*m (it is what the "
+                          f"spring or motor delivers, net of its own losses; the resisting torques go in "
+                          f"[drive] torques)")
     torques = []
     for i, t in enumerate(raw.get("torques", [])):
         if not isinstance(t, Mapping):
