@@ -92,14 +92,26 @@ DecimalOpt = Annotated[Optional[str], typer.Option("--decimal", help="Decimal se
 
 # ----------------------------------------------------------------------------- consoles and messages
 
-def _stderr():
+@functools.cache
+def _console_class():
+    """rich's Console, but a closed pipe ends with status 141 as JSON output does (rich's own default is 1)."""
     from rich.console import Console
-    return Console(stderr=True, highlight=False)
+
+    class _Console(Console):
+        def on_broken_pipe(self) -> None:
+            from ..io.outputs import _stdout_closed
+            self.quiet = True
+            _stdout_closed()
+    return _Console
+
+
+def _stderr():
+    return _console_class()(stderr=True, highlight=False)
 
 
 def console():
     """Where tables go: stdout, or stderr when a CSV output was given as '-' (stdout carries the CSV)."""
-    from rich.console import Console
+    Console = _console_class()
     if _STATE["stdout_taken"]:
         return Console(stderr=True, highlight=False)
     # On a pipe rich assumes 80 columns. Piped on to a terminal (| tail, | sed), the tables take that
@@ -348,17 +360,23 @@ def exclusive(chosen: str, others: Sequence[str], *params: str) -> None:
                                  param_hint=chosen)
 
 
-def linspace_checked(lo: float, hi: float, steps: int, name: str, *, positive: bool = False):
+def linspace_checked(lo: float, hi: float, steps: int, name: str, *, positive: bool = False,
+                     words: tuple[str, str, str] = ("--from", "--to", "--steps")):
+    """``steps`` points from ``lo`` to ``hi``; messages name the options as ``words`` spells them (FROM, TO, N of
+    a ``--beta FROM:TO:N`` range, with ``name`` as the option)."""
+    w_from, w_to, w_steps = words
+    steps_hint = "--steps" if w_steps == "--steps" else name
     if not (math.isfinite(lo) and math.isfinite(hi)):
-        raise typer.BadParameter("--from and --to must be finite", param_hint=name)
+        raise typer.BadParameter(f"{w_from} and {w_to} must be finite", param_hint=name)
     if hi <= lo:
-        raise typer.BadParameter(f"empty or reversed range: --from {lo:g} must be below --to {hi:g}", param_hint=name)
+        raise typer.BadParameter(f"empty or reversed range: {w_from} {lo:g} must be below {w_to} {hi:g}",
+                                 param_hint=name)
     if steps < 2:
-        raise typer.BadParameter(f"--steps {steps}: a sweep needs at least 2 points", param_hint="--steps")
+        raise typer.BadParameter(f"{w_steps} {steps}: a sweep needs at least 2 points", param_hint=steps_hint)
     if steps > MAX_STEPS:
-        raise typer.BadParameter(f"--steps {steps} exceeds the cap of {MAX_STEPS}", param_hint="--steps")
+        raise typer.BadParameter(f"{w_steps} {steps} exceeds the cap of {MAX_STEPS}", param_hint=steps_hint)
     if positive and lo <= 0:
-        raise typer.BadParameter(f"--from {lo:g}: must be > 0", param_hint=name)
+        raise typer.BadParameter(f"{w_from} {lo:g}: must be > 0", param_hint=name)
     return np.linspace(lo, hi, steps)
 
 
@@ -370,7 +388,7 @@ def parse_range(text: str, name: str, lo_limit: float | None = None, hi_limit: f
         lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
     except ValueError:
         raise typer.BadParameter(f"{text!r}: FROM and TO must be numbers and N a whole number", param_hint=name) from None
-    grid = linspace_checked(lo, hi, n, name)
+    grid = linspace_checked(lo, hi, n, name, words=("FROM", "TO", "N ="))
     if (lo_limit is not None and lo <= lo_limit) or (hi_limit is not None and hi >= hi_limit):
         raise typer.BadParameter(f"{text!r}: must lie in ({lo_limit:g}, {hi_limit if hi_limit else 'inf'})",
                                  param_hint=name)

@@ -22,7 +22,9 @@ from __future__ import annotations
 
 import inspect
 import math
+import sys
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Callable, Mapping
 
 import numpy as np
@@ -129,14 +131,32 @@ class Effect:
         }
 
 
+#: What an effect or parameter name may be: an ASCII identifier (letters, digits, underscores; no leading
+#: digit). It is then a bare TOML key ([effects.NAME], [uncertainty] NAME.PARAM = ...), a --with/--free
+#: word and a JSON key as it is: a dot would split "NAME.PARAM" in the wrong place, a space needs quotes.
+NAME_RULE = "letters, digits and underscores only, not starting with a digit (an ASCII identifier)"
+
+
+def valid_name(name: Any) -> bool:
+    """Whether ``name`` may name an effect or a parameter (:data:`NAME_RULE`)."""
+    return isinstance(name, str) and name.isascii() and name.isidentifier()
+
+
 def _check_declaration(name: str, kind: str, func: Callable, params: Mapping[str, Param],
                        changes: tuple[str, ...], source: str) -> None:
     where = f"effect {name!r} ({source})"
+    if not valid_name(name):
+        raise PluginError(f"{where}: the name {name!r} cannot be used: an effect name must be {NAME_RULE}, so that "
+                          f"[effects.NAME] and [uncertainty] NAME.PARAM keys can address it; e.g. "
+                          f"{_suggest_name(name)!r}")
     if kind not in ("torque", "input"):
         raise PluginError(f"{where}: kind must be 'torque' or 'input', not {kind!r}")
     if not isinstance(params, Mapping) or not params:
         raise PluginError(f"{where}: declares no parameters; an effect needs at least one Param")
     for pname, p in params.items():
+        if not valid_name(pname):
+            raise PluginError(f"{where}: parameter name {pname!r} cannot be used: a parameter name must be "
+                              f"{NAME_RULE}; e.g. {_suggest_name(pname)!r}")
         if not isinstance(p, Param):
             raise PluginError(f"{where}: parameter {pname!r} must be a bearingtrade.Param, not {type(p).__name__}")
         lo, hi = p.bounds
@@ -158,6 +178,12 @@ def _check_declaration(name: str, kind: str, func: Callable, params: Mapping[str
         raise PluginError(f"{where}: the function does not accept parameter(s) {', '.join(missing)}")
 
 
+def _suggest_name(name: Any) -> str:
+    import re
+    text = re.sub(r"[^0-9A-Za-z_]+", "_", str(name)).strip("_") or "my_effect"
+    return "_" + text if text[0].isdigit() else text
+
+
 def effect(*, kind: str, physics: str, formula: str, params: Mapping[str, Param],
            needs: tuple[str, ...] | list[str] = (), citation: str = "", changes: tuple[str, ...] | list[str] = (),
            after_steady: bool = False, nonnegative: bool = False, name: str | None = None,
@@ -174,8 +200,11 @@ def effect(*, kind: str, physics: str, formula: str, params: Mapping[str, Param]
     """
     def wrap(func: Callable) -> Effect:
         ename = name or func.__name__
-        source = getattr(func, "__module__", "?")
-        source = "built-in" if source.startswith("bearingtrade.effects") else source
+        source = getattr(func, "__module__", None) or "?"
+        if source.startswith("bearingtrade.effects"):
+            source = "built-in"
+        elif getattr(sys.modules.get(source), "__file__", None):  # a plug-in file: named as the user wrote it
+            source = Path(sys.modules[source].__file__).name
         _check_declaration(ename, kind, func, params, tuple(changes), source)
         return Effect(name=ename, kind=kind, func=func, physics=physics.strip(), formula=formula,
                       params=dict(params), needs=tuple(needs), citation=citation, changes=tuple(changes),

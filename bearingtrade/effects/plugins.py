@@ -16,7 +16,7 @@ from pathlib import Path
 from ..errors import PluginError
 from ..files import decode_text, read_input
 from ..spec import INPUT_KEYS
-from . import BUILTIN_EFFECTS, Effect
+from . import BUILTIN_EFFECTS, NAME_RULE, Effect, valid_name
 
 
 def load_plugin_file(path: str | Path) -> list[Effect]:
@@ -70,6 +70,8 @@ def build_registry(files: list[Path]) -> dict[str, Effect]:
             continue
         seen.add(rp)
         for eff in load_plugin_file(f):
+            if not valid_name(eff.name):  # an Effect built by hand, past the decorator's check
+                raise PluginError(f"{f}: effect {eff.name!r}: an effect name must be {NAME_RULE}")
             if eff.name in RESERVED_NAMES:
                 raise PluginError(f"{f}: effect {eff.name!r} has the name of {RESERVED_NAMES[eff.name]}; "
                                   f"use distinct names")

@@ -402,7 +402,7 @@ def compare(problem: Problem) -> dict[str, Any]:
     trends = [f for f in struct.findings if f["test"] == "kruskal"]
     # a trace's prediction (bins) carries no per-row inputs
     lost = int(np.count_nonzero(np.broadcast_to(preload_lost(getattr(ev, "inputs", None) or {}), pred.shape)))
-    lost_note = [lost_preload_warning(lost, problem.n, "rows")] if lost else []
+    lost_note = [lost_preload_warning(lost, problem.n, "rows", effects=problem.joint.effects)] if lost else []
     return {
         **problem.summary(), "metrics": m, "fitness": fitness.to_dict(), "structure": struct.to_dict(),
         "outliers": {k: v for k, v in outl.items() if k != "index"}, "unit_hint": hint,

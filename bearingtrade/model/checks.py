@@ -26,9 +26,10 @@ FLAGS = {
                      f"(half-space) assumption is stretched",
     "saturated_spin": "the spin parameter eps >= 0.5: the slip bands are fully saturated (the whole contact "
                       "slips, M_z = 0.375 mu P b); the strip theory's stick bands have vanished",
-    "preload_lost": "an input effect (e.g. thermal_preload at these conditions) takes the whole preload away: the "
-                    "bearings unload and the joint is loose, which this preloaded-bearing model does not describe; "
-                    "the torque shown is that of a vanishing preload",
+    "preload_lost": f"the whole preload is gone (the preload the model uses is at or below {PRELOAD_FLOOR_N:g} N: as given, or "
+                    "after an input effect such as thermal_preload): the bearings unload and the joint is loose, "
+                    "which this preloaded-bearing model does not describe; the torque shown is that of a vanishing "
+                    "preload",
 }
 FLAG_BITS = {code: 1 << i for i, code in enumerate(FLAGS)}
 
@@ -94,7 +95,7 @@ def preload_lost(inputs) -> np.ndarray:
     return np.asarray(inputs.get("axial_preload_N", np.inf), dtype=float) <= PRELOAD_FLOOR_N
 
 
-def lost_preload_warning(lost: int, total: int, unit: str = "points", where: str = "") -> str:
+def lost_preload_warning(lost: int, total: int, unit: str = "points", where: str = "", effects=()) -> str:
     """The warning for ``lost`` of ``total`` evaluations (draws, rows, samples) whose preload was taken away.
 
     Parameters
@@ -105,10 +106,16 @@ def lost_preload_warning(lost: int, total: int, unit: str = "points", where: str
         What was evaluated ("draws", "rows", "samples", "model runs").
     where : str
         Appended to the count (e.g. " at -40 degC").
+    effects : sequence of EffectSetting
+        The effects switched on: those of kind "input" that change ``axial_preload_N`` are named as
+        the cause; with none, the preload itself (as given, in a data column or drawn) is at the floor.
     """
     share = f"{lost} of {total} {unit} ({100 * lost / total:.3g} %){where} lose" if total > 1 else \
         f"the joint{where} loses"
-    return (f"{share} the whole preload (an input effect such as thermal_preload takes it away): the bearings unload "
+    causes = [s.name for s in effects if s.effect.kind == "input" and "axial_preload_N" in s.effect.changes]
+    cause = (f"input effect {', '.join(map(repr, causes))} takes it away" if causes else
+             f"the preload itself, as given or drawn, is at or below {PRELOAD_FLOOR_N:g} N")
+    return (f"{share} the whole preload ({cause}): the bearings unload "
             f"and the joint is loose there, which this preloaded-bearing model does not describe; the torque there "
             f"is that of a vanishing preload")
 

@@ -345,10 +345,27 @@ def nondimensional(inputs: Mapping[str, ArrayLike], contact: ContactState,
         s.outer_contact_radius_m / rb, s.spin_coefficient, s.conformity_coefficient, s.conformity_coefficient)
 
 
+def _check_effect_type(name: str, source: str, value) -> None:
+    """Refuse a return value whose type is no quantity: booleans, text, dates (complex: :func:`_check_effect_output`).
+
+    ``np.asarray(True, float)`` is 1.0, so without this a flag would pass as 1 N*m.
+    """
+    where = f"effect {name!r} ({source})"
+    kind = value.dtype.kind if isinstance(value, (np.ndarray, np.generic)) else np.asarray(value).dtype.kind \
+        if isinstance(value, (bool, list, tuple)) else None
+    if kind == "b":
+        raise PluginError(f"{where} returned booleans (True/False), not a torque or an input value; return "
+                          f"numbers in the unit the effect declares (e.g. N*m), such as np.where(flag, c_Nm, 0.0)")
+    if kind is not None and kind not in "iufO":  # an object array is judged by its conversion to float
+        what = {"c": "complex numbers", "U": "text", "S": "bytes", "M": "dates", "m": "time spans"}.get(kind, "objects")
+        raise PluginError(f"{where} returned {what} (dtype {np.asarray(value).dtype}), not numbers")
+
+
 def _check_effect_output(name: str, source: str, value, shape, nonnegative: bool) -> np.ndarray:
     where = f"effect {name!r} ({source})"
     if np.iscomplexobj(value):
         raise PluginError(f"{where} returned complex numbers; a torque or input must be real")
+    _check_effect_type(name, source, value)
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -362,6 +379,38 @@ def _check_effect_output(name: str, source: str, value, shape, nonnegative: bool
     if nonnegative and np.any(arr < 0):
         raise PluginError(f"{where} returned a negative drag torque (min {arr.min():.3g} N*m)")
     return arr
+
+
+#: A total below ``-NEGATIVE_RTOL * sum(|component|)`` is negative; above it, rounding (Dahl's 1 - exp(0) = 0).
+NEGATIVE_RTOL = 1e-9
+
+
+def negative_total_error(ev: "Evaluation") -> str | None:
+    """Why an evaluation's total torque is negative, naming the effects that made it so; None when it is not.
+
+    The model's torque is the magnitude of a friction torque, which opposes the motion (the signed
+    trace torque is ``direction * T``); the paper's three components are never negative, so only an
+    effect (a plug-in returning a signed value) can take the total below zero. Used by
+    :meth:`bearingtrade.model.Joint.evaluate`, so every command that reports a torque refuses it;
+    fits call :func:`evaluate` directly and may pass through such values on the way.
+    """
+    total = np.asarray(ev.torque_Nm, dtype=float)
+    comps = {k: np.broadcast_to(np.asarray(v, dtype=float), total.shape) for k, v in ev.components_Nm.items()}
+    scale = sum((np.abs(v) for v in comps.values()), np.zeros(total.shape))
+    with np.errstate(invalid="ignore"):
+        bad = total < -NEGATIVE_RTOL * scale
+    if not np.any(bad):
+        return None
+    i = np.unravel_index(int(np.nanargmin(np.where(bad, total, np.nan))), total.shape) if total.ndim else ()
+    culprits = [f"{k!r} adds {float(v[i]):.4g} N*m" for k, v in comps.items()
+                if k not in PAPER_COMPONENTS and float(v[i]) < 0]
+    count = int(np.count_nonzero(bad))
+    at = "" if total.ndim == 0 else f" at {count} of {total.size} points, the lowest"
+    return (f"the total friction torque is negative{at} {float(total[i]):.4g} N*m"
+            + (f" (effect {', '.join(culprits)})" if culprits else "")
+            + ": a friction torque opposes the motion, so its magnitude cannot fall below 0; bound the effect's "
+              "parameters (Param bounds) or make it keep the total >= 0 (a torque that drives the joint belongs "
+              "in [drive] available)")
 
 
 def _impossible_contact(values, contact: ContactState, invalid):
@@ -626,6 +675,8 @@ def evaluate(inputs: Mapping[str, ArrayLike], *, kinematics: str = "cage", hertz
                     steady = np.broadcast_to(sum(components.values()), shape)
                 ctx = EffectContext(values, conds, contact, steady)
                 out = _call_effect(setting, ctx)
+                if not np.iscomplexobj(out):
+                    _check_effect_type(setting.name, eff.source, out)
                 if invalid is not None:
                     out = np.where(np.broadcast_to(invalid, shape), 0.0, np.broadcast_to(np.asarray(out, float), shape))
                 components[setting.name] = _check_effect_output(setting.name, eff.source, out, shape, eff.nonnegative)

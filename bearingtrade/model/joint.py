@@ -16,8 +16,9 @@ from types import MappingProxyType
 from typing import Any, Mapping
 
 from ..effects import Effect, EffectSetting
+from ..errors import PluginError
 from ..spec import TABLE1, TABLE1_NAME
-from .evaluate import evaluate
+from .evaluate import evaluate, negative_total_error
 
 
 @dataclass(frozen=True)
@@ -182,5 +183,9 @@ class Joint:
         merged.update(inputs or {})
         conds = dict(self.conditions)
         conds.update(conditions or {})
-        return evaluate(merged, **self.model_options, effects=self.effects if effects is None else effects,
-                        conditions=conds)
+        ev = evaluate(merged, **self.model_options, effects=self.effects if effects is None else effects,
+                      conditions=conds)
+        negative = negative_total_error(ev)
+        if negative is not None:
+            raise PluginError(negative)
+        return ev

@@ -6,6 +6,7 @@ Nothing here imports typer or rich; every figure is SI with oz-in added at this 
 from __future__ import annotations
 
 import math
+import re
 from typing import Any, Sequence
 
 import numpy as np
@@ -25,10 +26,30 @@ ANGLE_OBJECTIVE = ("nondimensional torque T/(n_b P r_b) with P = F_a/(Z sin beta
                    "(the ball load falls as 1/sin beta), so it has no interior optimum.")
 
 
+_SURROGATE = re.compile("[\ud800-\udfff]")
+
+
+def _surrogate_escape(m: re.Match) -> str:
+    o = ord(m.group())
+    return f"\\x{o - 0xDC00:02x}" if 0xDC80 <= o <= 0xDCFF else f"\\u{o:04x}"
+
+
+def json_text(s: str) -> str:
+    r"""``s`` without lone surrogates, which strict JSON parsers refuse: each is written as the tables show it.
+
+    A file name that is not valid UTF-8 (a Latin-1 ``\xe9`` under ``LANG=C``) reaches Python as
+    ``'\udce9'`` (os.fsdecode's surrogateescape); it becomes the four characters ``\xe9``, the
+    original byte, as in the table. Any other lone surrogate becomes ``\uXXXX`` spelled out.
+    """
+    return _SURROGATE.sub(_surrogate_escape, s) if _SURROGATE.search(s) else s
+
+
 def jsonable(obj: Any) -> Any:
-    """Arrays to lists, NaN/inf to null (JSON has no NaN)."""
+    """Arrays to lists, NaN/inf to null (JSON has no NaN), text without lone surrogates (:func:`json_text`)."""
+    if isinstance(obj, str):
+        return json_text(obj)
     if isinstance(obj, dict):
-        return {str(k): jsonable(v) for k, v in obj.items()}
+        return {json_text(str(k)): jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [jsonable(v) for v in obj]
     if isinstance(obj, np.ndarray):
@@ -272,7 +293,7 @@ def _lost_preload_warning(joint: Joint) -> list[str]:
     """A warning when the joint's input effects take its whole preload away at its conditions."""
     if not any(st.effect.kind == "input" for st in joint.effects):
         return []
-    return [lost_preload_warning(1, 1)] if preload_lost(joint.evaluate().inputs).any() else []
+    return [lost_preload_warning(1, 1, effects=joint.effects)] if preload_lost(joint.evaluate().inputs).any() else []
 
 
 def breakaway_report(joint: Joint, measured_deg: Sequence[float] | None = None) -> dict[str, Any]:

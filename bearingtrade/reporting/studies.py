@@ -39,9 +39,9 @@ MAX_MARGIN_DRAWS = 2 ** 22
 MARGIN_TEMPERATURES = 9
 
 
-def _lost_note(lost: int, total: int, where: str = "", unit: str = "draws") -> list[str]:
-    """The warning for draws (or the one nominal point) whose whole preload an input effect took away."""
-    return [lost_preload_warning(lost, total, unit, where)] if lost else []
+def _lost_note(lost: int, total: int, where: str = "", unit: str = "draws", effects=()) -> list[str]:
+    """The warning for draws (or the one nominal point) whose whole preload was taken away."""
+    return [lost_preload_warning(lost, total, unit, where, effects)] if lost else []
 
 
 def _failed_note(joint: Joint, s, summary: dict[str, Any]) -> str:
@@ -188,7 +188,7 @@ def uncertainty_report(joint: Joint, n: int = DEFAULT_DRAWS, method: str = "sobo
     r0 = float(f({})["gravity_ratio"])
     notes = list(s.notes)
     warnings = ([_failed_note(joint, s, torque)] if torque["failed_note"] else []) + _common_notes(joint)
-    warnings += _lost_note(int(np.nansum(y["preload_lost"])), s.n)
+    warnings += _lost_note(int(np.nansum(y["preload_lost"])), s.n, effects=joint.effects)
     report = {
         "joint": joint.name, "config": joint.label, "identity": identity(joint),
         "inputs": _describe_items(items), "sample": s.to_dict(),
@@ -283,7 +283,7 @@ def sensitivity_report(joint: Joint, n: int = DEFAULT_SOBOL_BASE, method: str = 
     tor = S.tornado(torque, items, ends="band")
     notes = list(sob["notes"])
     warnings = _common_notes(joint) + list(tor["notes"])
-    warnings += _lost_note(lost[0], max(lost[1], 1), unit="model runs")
+    warnings += _lost_note(lost[0], max(lost[1], 1), unit="model runs", effects=joint.effects)
     units = {}
     for it in items:
         for name in it.names:
@@ -405,7 +405,7 @@ def margin_report(joint: Joint, percentile: float = 99.865, n: int | None = None
         where = ("" if t_max is None else f" at {t_max:g} degC" + (
             f" (and some at {len(hit) - 1} more of the {len(lost)} temperatures: "
             f"{', '.join(f'{t:g}' for t in hit if t != t_max)} degC)" if len(hit) > 1 else ""))
-        warnings += _lost_note(hit[t_max], n if items else 1, where)
+        warnings += _lost_note(hit[t_max], n if items else 1, where, effects=joint.effects)
     worst = max(rows, key=lambda r: r["torque_Nm"])
     where = f"{joint.path}: " if joint.path else ""
     result = M.torque_margin(M.parse_drive(joint.drive, worst["torque_Nm"], where))

@@ -59,7 +59,7 @@ def model_along(joint, kin: Kinematics, columns: Mapping[str, np.ndarray] | None
                         **joint.model_options)
 
 
-def _model_warnings(model: TraceEvaluation, coulomb: str, cause: str = "") -> list[str]:
+def _model_warnings(model: TraceEvaluation, coulomb: str, cause: str = "", effects=()) -> list[str]:
     """What a report says of the model's form on a trace: a rectangular loop (no dahl effect; ``coulomb`` says
     what to do), or a steady torque raised to the floor at some samples (``cause``, why it can be negative)."""
     out = []
@@ -70,7 +70,7 @@ def _model_warnings(model: TraceEvaluation, coulomb: str, cause: str = "") -> li
                    f"positive value there for the Dahl model")
     lost = preload_lost(model.steady.inputs)
     if lost.any():
-        out.append(lost_preload_warning(int(np.count_nonzero(lost)), int(lost.size), "samples"))
+        out.append(lost_preload_warning(int(np.count_nonzero(lost)), int(lost.size), "samples", effects=effects))
     return out
 
 
@@ -313,7 +313,8 @@ def loop_report(joint, trace, *, steady_fraction: float = 0.5, relative_bin: flo
     md = loop_statistics(kin, model.torque_Nm, steady_fraction=steady_fraction)
     warnings = list(trace.notes) + [f for f in ms.flags if f not in trace.notes] + _short_stroke_warnings(ms)
     warnings += _model_warnings(model, "(Coulomb); fit the rest slope with `fit --with dahl` on this trace, or set "
-                                       "[effects.dahl] rest_slope_Nm_per_rad", " (an effect larger than the friction)")
+                                       "[effects.dahl] rest_slope_Nm_per_rad", " (an effect larger than the friction)",
+                                effects=joint.effects)
     dahl = None
     if fit and kin.reversals.size:
         f = fit_dahl(kin, y)
@@ -396,7 +397,8 @@ def simulate_report(joint, time_s: np.ndarray, angle_deg: np.ndarray, *, motion:
     model = model_along(joint, kin)
     st = loop_statistics(kin, model.torque_Nm)
     warnings = list(st.flags) + _model_warnings(model, "(Coulomb, no pre-rolling); set [effects.dahl] "
-                                                       "rest_slope_Nm_per_rad, e.g. from `fit --with dahl` on a rig trace")
+                                                       "rest_slope_Nm_per_rad, e.g. from `fit --with dahl` on a rig trace",
+                                                effects=joint.effects)
     expected = None
     steady = model.steady_Nm
     constant = float(np.ptp(steady)) <= 1e-9 * float(np.mean(steady))
