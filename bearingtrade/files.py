@@ -47,7 +47,7 @@ _CP1252_UNDEFINED = frozenset(b"\x81\x8d\x8f\x90\x9d")
 def wide_encoding(data: bytes) -> tuple[str, str, str] | None:
     """``(name, codec, how)`` when ``data`` is certainly UTF-16 or UTF-32 text, else None.
 
-    Certain means: a UTF-16/32 byte-order mark after which the bytes decode, or, without a mark,
+    Certain means: a UTF-16/32 byte-order mark after which the bytes decode to mostly-ASCII text, or, without a mark,
     the NUL pattern of mostly-ASCII text (for UTF-16 LE every second byte zero; at least 90 % of
     the first 4096 code units are a non-zero ASCII byte padded with zeros), a whole number of
     code units, a clean decode and no NUL character in the decoded text. A CSV or TOML file is
@@ -60,7 +60,7 @@ def wide_encoding(data: bytes) -> tuple[str, str, str] | None:
                 text = data[len(bom):].decode(codec)
             except UnicodeDecodeError:
                 continue
-            if "\x00" not in text:
+            if "\x00" not in text and _mostly_ascii(text):
                 return name, codec, "byte-order mark"
     head = data[:4096]
     if b"\x00" not in head:
@@ -82,6 +82,13 @@ def wide_encoding(data: bytes) -> tuple[str, str, str] | None:
         if "\x00" not in text:
             return name, codec, "no byte-order mark; told by its NUL bytes"
     return None
+
+
+def _mostly_ascii(text: str) -> bool:
+    """At least half the characters ASCII: true of any CSV or TOML (names, digits, separators), false of
+    ASCII bytes decoded as UTF-16 (which gives CJK characters)."""
+    head = text[:4096]
+    return not head or sum(c.isascii() for c in head) >= 0.5 * len(head)
 
 
 def eight_bit_guess(data: bytes) -> str | None:
@@ -116,8 +123,8 @@ def encoding_error(data: bytes, path: str | Path, exc: UnicodeDecodeError, wide_
                 f"`iconv -f {wide[1].upper()} -t UTF-8 {_quoted(p.name)} > converted{p.suffix}`")
     broken = next((name for bom, name, _ in _WIDE_BOMS if data.startswith(bom)), None)
     if broken is not None and wide is None:
-        return base + (f": it starts with a {broken} byte-order mark but does not decode as {broken} (truncated "
-                       f"or corrupt?); save it as UTF-8")
+        return base + (f": it starts with a {broken} byte-order mark but is not {broken} text (truncated, "
+                       f"corrupt, or a stray mark?); save it as UTF-8")
     guess = eight_bit_guess(data)
     if guess is not None:
         return (base + f": it looks like an 8-bit encoding ({guess}), which cannot be told for sure from the "
