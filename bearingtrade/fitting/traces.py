@@ -670,7 +670,8 @@ def check_torque(kin: Kinematics, torque_Nm: np.ndarray, where: str = "", steady
     steady = _steady_medians(kin, y, travel, steady_fraction)
     ok = np.isfinite(steady) & (steady != 0)
     known = np.isfinite(steady)
-    dead = [d for d in (1, -1) if np.any(known & (kin.stroke_direction == d)) and not np.any(ok & (kin.stroke_direction == d))]
+    sd = kin.stroke_direction
+    dead = [d for d in (1, -1) if np.any(known & (sd == d)) and not np.any(ok & (sd == d))]
     if dead:
         nonzero = np.flatnonzero(y != 0)
         side = ("in every stroke" if len(dead) == 2 else

@@ -196,10 +196,10 @@ def joint_from_dict(raw: dict[str, Any], path: Path | None = None, extra_plugins
     if inputs["sliding_mu"] == 0 and inputs["hysteresis_loss_factor"] == 0:
         # the frictionless limit: refused rather than answered (see docs/errors.md, "The zero-friction limit")
         raise ConfigError(f"{where}[friction] sliding_mu = 0 with [material] hysteresis_loss_factor = 0 is a "
-                          f"frictionless joint: the spin and conformity torques scale with sliding_mu (Eq. 35, terms 1 and 2) "
-                          f"and the hysteresis torque with hysteresis_loss_factor (term 3), so the model's torque is "
-                          f"exactly 0 at every preload and angle, and no optimum angle, breakaway angle, margin "
-                          f"ratio or sensitivity is defined; give at least one of them a value > 0 (the paper's "
+                          f"frictionless joint: the spin and conformity torques scale with sliding_mu (Eq. 35, terms "
+                          f"1 and 2) and the hysteresis torque with hysteresis_loss_factor (term 3), so the model's "
+                          f"torque is exactly 0 at every preload and angle, and no optimum angle, breakaway angle, "
+                          f"margin ratio or sensitivity is defined; give at least one of them a value > 0 (the paper's "
                           f"Table 1: sliding_mu = 0.3, hysteresis_loss_factor = 5e-4)")
 
     options = {"kinematics": "cage", "hertz": "circular", "contact_angle": "nominal"}

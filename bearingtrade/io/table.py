@@ -6,7 +6,8 @@ of the original pure-Python loader and adds delimiters and decimal commas.
 
 File rules (both paths below apply them identically)
 ----------------------------------------------------
-* UTF-8, with or without a BOM; ``\\n``, ``\\r\\n`` or ``\\r`` line ends. Line numbers
+* UTF-8, with or without a BOM; UTF-16/32 when certain (:func:`bearingtrade.files.wide_encoding`,
+  read as its UTF-8 twin with a note); ``\\n``, ``\\r\\n`` or ``\\r`` line ends. Line numbers
   count physical lines from 1, as an editor shows them.
 * A line whose first non-blank character is ``#`` is a comment; a line holding nothing
   but blanks and delimiters is blank. Both are skipped anywhere in the file.

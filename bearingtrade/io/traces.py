@@ -278,7 +278,8 @@ def read_trace(path: str | Path, *, delimiter: str | None = None, decimal: str |
                         f"torque_sigma_ozin, not breakaway_sigma_deg")
     for c in sigmas:
         if c in table.text:
-            raise DataError(f"{where}line {int(table.lines[0])}, column {c!r}: {str(table.text[c][0])!r} is not a number")
+            raise DataError(f"{where}line {int(table.lines[0])}, column {c!r}: {str(table.text[c][0])!r} is not a "
+                            f"number")
         check_sigma(p, table.lines, c, table.numeric[c], TORQUE_SIGMA_COLUMNS[c])
     kin = kinematics(table.numeric["time_s"], table.numeric["angle_deg"], threshold_deg=threshold_deg,
                      smooth_samples=smooth_samples, speed_window_s=speed_window_s, gap_factor=gap_factor,

@@ -26,10 +26,10 @@ FLAGS = {
                      f"(half-space) assumption is stretched",
     "saturated_spin": "the spin parameter eps >= 0.5: the slip bands are fully saturated (the whole contact "
                       "slips, M_z = 0.375 mu P b); the strip theory's stick bands have vanished",
-    "preload_lost": f"the whole preload is gone (the preload the model uses is at or below {PRELOAD_FLOOR_N:g} N: as given, or "
-                    "after an input effect such as thermal_preload): the bearings unload and the joint is loose, "
-                    "which this preloaded-bearing model does not describe; the torque shown is that of a vanishing "
-                    "preload",
+    "preload_lost": f"the whole preload is gone (the preload the model uses is at or below {PRELOAD_FLOOR_N:g} N: "
+                    "as given, or after an input effect such as thermal_preload): the bearings unload and the joint "
+                    "is loose, which this preloaded-bearing model does not describe; the torque shown is that of a "
+                    "vanishing preload",
 }
 FLAG_BITS = {code: 1 << i for i, code in enumerate(FLAGS)}
 

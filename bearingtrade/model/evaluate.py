@@ -393,6 +393,16 @@ def negative_total_error(ev: "Evaluation") -> str | None:
     effect (a plug-in returning a signed value) can take the total below zero. Used by
     :meth:`bearingtrade.model.Joint.evaluate`, so every command that reports a torque refuses it;
     fits call :func:`evaluate` directly and may pass through such values on the way.
+
+    Parameters
+    ----------
+    ev : Evaluation
+        The result of :func:`evaluate` (total and components [N*m]).
+
+    Returns
+    -------
+    str or None
+        The message (point count, lowest total [N*m], the effects' negative parts [N*m]).
     """
     total = np.asarray(ev.torque_Nm, dtype=float)
     comps = {k: np.broadcast_to(np.asarray(v, dtype=float), total.shape) for k, v in ev.components_Nm.items()}

@@ -396,9 +396,9 @@ def simulate_report(joint, time_s: np.ndarray, angle_deg: np.ndarray, *, motion:
     kin = kinematics(t, angle_deg, lines=lines, where=where)
     model = model_along(joint, kin)
     st = loop_statistics(kin, model.torque_Nm)
-    warnings = list(st.flags) + _model_warnings(model, "(Coulomb, no pre-rolling); set [effects.dahl] "
-                                                       "rest_slope_Nm_per_rad, e.g. from `fit --with dahl` on a rig trace",
-                                                effects=joint.effects)
+    coulomb = ("(Coulomb, no pre-rolling); set [effects.dahl] rest_slope_Nm_per_rad, e.g. from `fit --with dahl` "
+               "on a rig trace")
+    warnings = list(st.flags) + _model_warnings(model, coulomb, effects=joint.effects)
     expected = None
     steady = model.steady_Nm
     constant = float(np.ptp(steady)) <= 1e-9 * float(np.mean(steady))
