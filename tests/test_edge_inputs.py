@@ -329,6 +329,7 @@ def plug(ret, name=None, section="p_drag", param="c_Nm", bounds="(-1, 1)"):
             "j.toml": f'[plugins]\nfiles = ["p.py"]\n[effects.{section}]\n'}
 
 
+UNCERTAIN_NEGATIVE = {**plug("c_Nm - 0.01"), "j.toml": plug("c_Nm")["j.toml"] + '[uncertainty]\nsliding_mu = "10%"\n'}
 SWEEP = ["sweep-preload", "{dir}/j.toml", "--values", "50,110", "--csv", "{dir}/o.csv"]
 PLUGIN_CASES = [
     ("bool-scalar", plug("True"), ["torque", "{dir}/j.toml"], ["p_drag", "booleans"]),
@@ -343,6 +344,10 @@ PLUGIN_CASES = [
     ("negative-total-map", plug("c_Nm - 0.002"), ["map", "{dir}/j.toml", "--csv", "{dir}/o.csv"],
      ["total friction torque is negative", "p_drag"]),
     ("negative-total-breakaway", plug("c_Nm - 0.01"), ["breakaway", "{dir}/j.toml"], ["negative", "p_drag"]),
+    ("negative-total-sensitivity", UNCERTAIN_NEGATIVE,
+     ["sensitivity", "{dir}/j.toml", "-n", "64"], ["negative", "p_drag"]),
+    ("negative-total-uncertainty", UNCERTAIN_NEGATIVE,
+     ["uncertainty", "{dir}/j.toml", "-n", "256"], ["negative", "p_drag"]),
     ("name-with-dot", plug("c_Nm", name="p.drag", section='"p.drag"'), ["torque", "{dir}/j.toml"],
      ["p.py", "'p.drag'", "cannot be used", "'p_drag'"]),
     ("name-with-space", plug("c_Nm", name="p drag", section='"p drag"'), ["torque", "{dir}/j.toml"],

@@ -405,6 +405,9 @@ def negative_total_error(ev: "Evaluation") -> str | None:
         The message (point count, lowest total [N*m], the effects' negative parts [N*m]).
     """
     total = np.asarray(ev.torque_Nm, dtype=float)
+    with np.errstate(invalid="ignore"):
+        if not np.any(total < 0):  # the usual case, one pass (a 20-million-point map builds nothing more)
+            return None
     comps = {k: np.broadcast_to(np.asarray(v, dtype=float), total.shape) for k, v in ev.components_Nm.items()}
     scale = sum((np.abs(v) for v in comps.values()), np.zeros(total.shape))
     with np.errstate(invalid="ignore"):

@@ -271,6 +271,7 @@ def sensitivity_report(joint: Joint, n: int = DEFAULT_SOBOL_BASE, method: str = 
     band, the others at nominal), ``sentence`` naming the input that dominates, ``notes``.
     """
     items = _items_or_fail(joint)
+    joint.evaluate()  # the nominal joint must be one (a plug-in taking its total below 0 is refused here)
     response = joint_response(joint)
     lost = [0, 0]  # runs that lost the whole preload, runs
 
