@@ -125,7 +125,7 @@ ENCODING_CASES = [
     ("header-name-200000-quoted", {"d.csv": 'axial_preload_N,"torque_Nm' + "y" * 200_000 + '"\n50,0.0012\n'},
      COMPARE, ["d.csv", "column 2", "characters"]),
     ("cell-200000-in-table", {"d.csv": "axial_preload_N,torque_Nm\n50," + "9" * 200_000 + "x\n"}, COMPARE,
-     ["d.csv", "line 2", "torque_Nm", "not a number"]),
+     ["d.csv", "line 2", "torque_Nm", "not a number", "(200001 characters)"]),
 ]
 
 
@@ -336,6 +336,7 @@ PLUGIN_CASES = [
     ("numpy-bool", plug("np.bool_(False)"), ["torque", "{dir}/j.toml"], ["p_drag", "booleans"]),
     ("bool-array", plug("np.ones_like(ctx.inputs['axial_preload_N'], dtype=bool)"), SWEEP, ["p_drag", "booleans"]),
     ("bool-list", plug("[True, False]"), SWEEP, ["p_drag", "booleans"]),
+    ("none", plug("None"), ["torque", "{dir}/j.toml"], ["p_drag", "returned None", "return"]),
     ("date", plug("np.datetime64('2020-01-01')"), ["torque", "{dir}/j.toml"], ["p_drag", "dates"]),
     ("text-array", plug("np.array(['1e-4'])"), ["torque", "{dir}/j.toml"], ["p_drag", "text"]),
     ("negative-total-torque", plug("c_Nm - 0.01"), ["torque", "{dir}/j.toml"],

@@ -36,7 +36,7 @@ from ..mechanics.friction import breakaway_torque, breakaway_torque_sigma, gravi
 from ..spec import INPUTS, breakaway_angle_error, cross_rule_errors
 from ..units import NM_PER_OZIN, torque_magnitude_error
 from .outputs import write_text
-from .table import Table, read_table
+from .table import Table, read_table, show_cell
 from .traces import TORQUE_SIGMA_COLUMNS, check_sigma, is_trace, read_trace
 
 MEASURED_COLUMNS = ("torque_Nm", "torque_ozin", "breakaway_deg")
@@ -52,7 +52,7 @@ def _numbers(table: Table, name: str) -> np.ndarray:
     """A column that must be numeric; a text column fails at its first row."""
     if name in table.text:
         raise DataError(f"{table.path}: line {int(table.lines[0])}, column {name!r}: "
-                        f"{str(table.text[name][0])!r} is not a number")
+                        f"{show_cell(str(table.text[name][0]))} is not a number")
     return table.numeric[name]
 
 

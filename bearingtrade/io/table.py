@@ -283,6 +283,11 @@ def _classify(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 # ----------------------------------------------------------------------------- messages
 
+def show_cell(cell: str) -> str:
+    """A cell for a message: its repr, or for one longer than :data:`MAX_NAME_CHARS` its start and length."""
+    return repr(cell) if len(cell) <= MAX_NAME_CHARS else f"{cell[:40]!r}... ({len(cell)} characters)"
+
+
 def _hint(option: str, value: str) -> str:
     return f"{OPTION[option]} {value!r}"
 
@@ -290,6 +295,8 @@ def _hint(option: str, value: str) -> str:
 def _cell_message(p: Path, line: int, name: str, cell: str, kind: str, dialect: Dialect,
                   mag: float = MAX_MAGNITUDE) -> str:
     where = f"{p}: line {line}, column {name!r}: "
+    if kind == "text" and len(cell) > MAX_NAME_CHARS:
+        return where + f"{show_cell(cell)} is not a number"
     if kind == "blank":
         return where + "blank cell"
     if kind == "nonfinite":

@@ -34,7 +34,7 @@ import numpy as np
 from ..errors import DataError
 from ..fitting.traces import Kinematics, check_torque, kinematics
 from ..units import NM_PER_OZIN, torque_magnitude_error
-from .table import read_table
+from .table import read_table, show_cell
 
 TRACE_COLUMNS = ("time_s", "angle_deg")
 TORQUE_COLUMNS = ("torque_Nm", "torque_ozin")
@@ -144,7 +144,7 @@ def _motion_table(p: Path, delimiter: str | None, decimal: str | None, first: li
         raise DataError(f"{p}: {needs} the columns {', '.join(TRACE_COLUMNS)} (missing {', '.join(missing)}{shown})")
     for c in TRACE_COLUMNS:
         if c in table.text:
-            raise DataError(f"{p}: column {c!r} holds no numbers (first cell {str(table.text[c][0])!r})")
+            raise DataError(f"{p}: column {c!r} holds no numbers (first cell {show_cell(str(table.text[c][0]))})")
     angle, note = unwrap_angle(table.numeric["angle_deg"], table.lines, f"{p}: ")
     if note:
         table.numeric["angle_deg"] = angle
@@ -278,8 +278,8 @@ def read_trace(path: str | Path, *, delimiter: str | None = None, decimal: str |
                         f"torque_sigma_ozin, not breakaway_sigma_deg")
     for c in sigmas:
         if c in table.text:
-            raise DataError(f"{where}line {int(table.lines[0])}, column {c!r}: {str(table.text[c][0])!r} is not a "
-                            f"number")
+            raise DataError(f"{where}line {int(table.lines[0])}, column {c!r}: {show_cell(str(table.text[c][0]))} is "
+                            f"not a number")
         check_sigma(p, table.lines, c, table.numeric[c], TORQUE_SIGMA_COLUMNS[c])
     kin = kinematics(table.numeric["time_s"], table.numeric["angle_deg"], threshold_deg=threshold_deg,
                      smooth_samples=smooth_samples, speed_window_s=speed_window_s, gap_factor=gap_factor,

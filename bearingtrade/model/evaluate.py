@@ -351,6 +351,9 @@ def _check_effect_type(name: str, source: str, value) -> None:
     ``np.asarray(True, float)`` is 1.0, so without this a flag would pass as 1 N*m.
     """
     where = f"effect {name!r} ({source})"
+    if value is None:
+        raise PluginError(f"{where} returned None, not a torque or an input value (does the function end with "
+                          f"`return ...`?)")
     kind = value.dtype.kind if isinstance(value, (np.ndarray, np.generic)) else np.asarray(value).dtype.kind \
         if isinstance(value, (bool, list, tuple)) else None
     if kind == "b":
