@@ -47,8 +47,8 @@ _CP1252_UNDEFINED = frozenset(b"\x81\x8d\x8f\x90\x9d")
 def wide_encoding(data: bytes) -> tuple[str, str, str] | None:
     """``(name, codec, how)`` when ``data`` is certainly UTF-16 or UTF-32 text, else None.
 
-    Certain means: a UTF-16/32 byte-order mark after which the bytes decode to mostly-ASCII text, or, without a mark,
-    the NUL pattern of mostly-ASCII text (for UTF-16 LE every second byte zero; at least 90 % of
+    Certain means: a UTF-16/32 byte-order mark after which the bytes decode to mostly-ASCII text,
+    or, without a mark, the NUL pattern of mostly-ASCII text (for UTF-16 LE every second byte zero; at least 90 % of
     the first 4096 code units are a non-zero ASCII byte padded with zeros), a whole number of
     code units, a clean decode and no NUL character in the decoded text. A CSV or TOML file is
     almost all ASCII (names, digits, separators), so a genuine wide file always meets it, and a
@@ -99,9 +99,11 @@ def eight_bit_guess(data: bytes) -> str | None:
     """
     if b"\x00" in data:
         return None
-    bad = next((i for i, b in enumerate(data) if b >= 0x80), None)
-    if bad is None or any(b in _CP1252_UNDEFINED for b in data if b >= 0x80):
+    a = np.frombuffer(data, dtype=np.uint8)
+    high = np.flatnonzero(a >= 0x80)
+    if not high.size or np.isin(a[high], list(_CP1252_UNDEFINED)).any():
         return None
+    bad = int(high[0])
     line = data.count(b"\n", 0, bad) + 1
     char = data[bad:bad + 1].decode("cp1252")
     return f"byte 0x{data[bad]:02X} on line {line} reads as {char!r} in Windows-1252 (cp1252) or Latin-1"
