@@ -202,14 +202,27 @@ def _param_text(values: dict, errors: dict, at_bound=()) -> str:
 def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: PngOpt = None, csv: RowsCsvOpt = None,
              plugin: PluginOpt = None, error_model: ErrorModelOpt = "auto", sigma: SigmaOpt = None,
              robust: RobustOpt = False, set_: SetOpt = None, delimiter: DelimiterOpt = None,
-             decimal: DecimalOpt = None) -> None:
+             decimal: DecimalOpt = None,
+             write_plugin: Annotated[Optional[Path], typer.Option(
+                 "--write-plugin", help="Write a proposed term (when no library effect reaches the noise) as a "
+                 "plug-in effect file (.py) to fit with `fit --plugin FILE --with NAME`.", show_default=False)] = None,
+             proposal: Annotated[int, typer.Option("--proposal", min=1, help="Which proposal --write-plugin "
+                                                   "writes (1 = the best).")] = 1,
+             force: Annotated[bool, typer.Option("--force", help="Let --write-plugin replace an existing "
+                                                 "file.")] = False) -> None:
     """Fit every candidate effect the data can test, rank them by BIC, test what remains, and give a verdict."""
     from ..fitting.diagnose import diagnose as run_diagnose
     from ..fitting.noise import fmt_p
     from ..reporting import plots
+    if write_plugin is not None:
+        from ..io.plugin_file import check_plugin_path
+        check_plugin_path(write_plugin, force)
     prob = _problem(config, data, plugin, error_model, sigma, set_, delimiter, decimal)
-    outs = check({"--png": png, "--csv": csv}, [config, data], prob.joint, plots=["--png"], json_out=json_out)
+    outs = check({"--png": png, "--csv": csv, "--write-plugin": write_plugin}, [config, data], prob.joint,
+                 plots=["--png"], json_out=json_out)
     r = run_diagnose(prob, robust=robust)
+    if write_plugin is not None:
+        _write_proposal(r, write_plugin, proposal, force)
     if deliver(r, json_out, csv=outs["--csv"], write_csv=lambda path: _write_rows(path, r["rows"], r),
                png=outs["--png"], plot=plots.plot_diagnose):
         return
@@ -231,11 +244,54 @@ def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: P
         say(con, f"not a candidate: {s['effect']} ({s['reason']})", "dim")
     _print_structure(con, r["structure"], "Residual structure without a new effect")
     _print_outliers(con, r["outliers"])
+    _print_proposals(con, r["proposals"])
     v = r["verdict"]
     color = {"high": "green", "moderate": "yellow", "low": "yellow"}.get(v["confidence"], "cyan")
     label = "verdict" if v["confidence"] == "none" else f"verdict ({v['confidence']} confidence)"
     say(con, f"{label}: {v['message']}", f"bold {color}")
     said_written(con, plot=outs["--png"], CSV=outs["--csv"])
+    if r.get("plugin_written"):
+        w = r["plugin_written"]
+        say(con, f"wrote plug-in {w['path']} (effect {w['effect']}); fit it with: bearingtrade fit {config} {data} "
+            f"--plugin {w['path']} --with {w['effect']}")
+
+
+def _write_proposal(r: dict, path: Path, number: int, force: bool) -> None:
+    """Write proposal ``number`` (1-based) of a diagnose report as a plug-in file, and record it in the report."""
+    from ..errors import BearingtradeError
+    from ..io.plugin_file import write_plugin
+    props = r["proposals"]["proposals"]
+    if not props:
+        why = r["proposals"].get("reason") or "no term of the grammar beats the library answer with held-out rows"
+        raise BearingtradeError(f"--write-plugin {path}: nothing to write, no term is proposed for these data "
+                                f"({why}; verdict: {r['verdict']['headline']}); no file written")
+    if number > len(props):
+        raise BearingtradeError(f"--proposal {number}: there are only {len(props)} proposal(s)")
+    p = props[number - 1]
+    write_plugin(p, r, path, force)
+    r["plugin_written"] = {"path": str(path), "effect": p["effect"], "proposal": number}
+
+
+def _print_proposals(con, result: dict) -> None:
+    """The proposal table of diagnose (terms outside the library, fitted in the model)."""
+    if not result.get("searched"):
+        return
+    props = result["proposals"]
+    if not props:
+        say(con, f"proposals: none of the {result['tried']} grammar terms tried beats {result['library_answer']} "
+            f"({result['rule']})", "dim")
+        return
+    lib_cv = result.get("library_held_out_rmse_Nm")
+    rows = [[str(i), p["title"], p["formula"], _param_text(p["params"], p["stderr"]),
+             sig(p["rms_over_noise"]) if p["rms_over_noise"] is not None else "-",
+             f"{p['delta_bic_vs_library']:+.1f}", sig(p["held_out_rmse_Nm"]), "yes" if p["reaches_noise"] else "no"]
+            for i, p in enumerate(props, 1)]
+    show(con, f"Proposals outside the library, best first (against {result['library_answer']})",
+         [Column("#", key=True), Column("term", numeric=False), Column("formula", numeric=False),
+          Column("fitted +/- standard error", numeric=False), Column("RMSE/noise"), Column("delta BIC"),
+          Column("held-out RMSE", "N*m"), Column("reaches noise", numeric=False)], rows)
+    say(con, f"held-out RMSE of {result['library_answer']}: " + (sig(lib_cv) + " N*m" if lib_cv is not None else "-")
+        + f"; {result['rule']}", "dim")
 
 
 @app.command()

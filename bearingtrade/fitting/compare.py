@@ -53,8 +53,10 @@ def structure(problem: Problem, pred: np.ndarray, k: int = 0):
     sel = structure_rows(problem)
     columns = problem.columns if sel is None else {c: np.broadcast_to(v, (problem.n,))[sel]
                                                     for c, v in problem.columns.items()}
+    labels = getattr(problem, "labels", {})
     report = residual_structure(columns, z if sel is None else z[sel], periodic=PERIODIC_COLUMNS,
-                                sigma_known=problem.known_scale or problem.floor.pure is not None)
+                                sigma_known=problem.known_scale or problem.floor.pure is not None,
+                                labels=labels if sel is None else {k: v[sel] for k, v in labels.items()})
     if sel is not None:
         report.method += (f"; on a random subsample of {STRUCTURE_ROWS} of the {problem.n} rows (seed "
                           f"{STRUCTURE_SEED}): independent rows beyond that add no useful power")

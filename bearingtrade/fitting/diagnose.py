@@ -35,6 +35,7 @@ from .compare import SETTLE_NOISE, row_table, structure
 from .fit import FitResult, cross_validated_rmse, cv_groups, fit, free_input_candidates
 from .model_form import model_form_candidates
 from .problem import Problem
+from .proposals import needs_search, propose, sentence as proposal_sentence
 
 EVIDENCE_STRONG = 6.0
 EVIDENCE_VERY_STRONG = 10.0
@@ -330,11 +331,18 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
     if results and not hint and null.bic - results[0][1].bic >= EVIDENCE_STRONG:
         best_eff, best = results[0]
         tied = any(r.bic - best.bic < EVIDENCE_STRONG for _, r in results[1:])
-        if not tied and ((problem.floor.exists and best.fitness.passes is False) or s_best.any_significant):
+        if not tied and ((problem.floor.exists and (best.fitness.passes is False or _beyond_noise(best)))
+                         or s_best.any_significant):
             follow = _second_effect(problem, refit_existing, best_eff, best, [e for e, _ in results[1:]], c_hat)
     verdict = _verdict(problem, null, results, cands, s_null, s_best, hint, robust_info, cv_null, follow, c_hat,
                        retune)
     final = verdict.pop("_final")
+    proposals = {"searched": False, "reason": "the library answer leaves no structure and no misfit", "proposals": []}
+    if not hint and needs_search(problem, final, structure(problem, final.predicted, final.k)):
+        label = " + ".join([verdict["effect"], *verdict.get("also", [])]) if verdict.get("effect") else \
+            "the model as configured"
+        proposals = propose(problem, refit_existing, final, label, null, c_hat, registry)
+        verdict["message"] += proposal_sentence(proposals)
     if retune is not None:  # the values of the model the verdict rests on (with the named effect, if any)
         retune["values"] = _retune_parts(retune, final)
         retune["text"] = _retune_sentence(retune, final) if retune["significant"] else ""
@@ -354,9 +362,15 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
         "structure": s_null.to_dict(), "structure_after_best": s_best.to_dict() if results else None,
         "trends": [f for f in s_null.findings if f["test"] == "kruskal"],
         "outliers": {k: v for k, v in outl.items() if k != "index"}, "robust": robust_info, "unit_hint": hint,
-        "verdict": verdict, "rows": row_table(problem, final.predicted, final.k, outl["index"]),
+        "verdict": verdict, "proposals": proposals, "rows": row_table(problem, final.predicted, final.k, outl["index"]),
         "sigma_label": problem.sigma_label, "notes": problem.data.notes + problem.notes,
     }
+
+
+def _beyond_noise(r: FitResult) -> bool:
+    """A fit that leaves more than DETECT_RATIO times the noise, whether or not its lack-of-fit test rejects it."""
+    ratio = r.fitness.ratio_to_noise
+    return ratio is not None and math.isfinite(ratio) and ratio > noise_mod.DETECT_RATIO
 
 
 def _overdispersion(problem: Problem, null: FitResult, results) -> float:
@@ -440,7 +454,7 @@ def _second_effect(problem: Problem, refit_existing, best_eff: Effect, best: Fit
         return None
     eff, r = min(pairs, key=lambda er: er[1].bic)
     s = structure(problem, r.predicted, r.k)
-    reaches = (r.fitness.passes is not False) and not s.any_significant
+    reaches = (r.fitness.passes is not False) and not s.any_significant and not _beyond_noise(r)
     # second effects the data cannot tell from the chosen one (a single preload cannot separate level effects)
     tied = [e.name for e, rr in pairs if e is not eff and rr.bic - r.bic < EVIDENCE_STRONG]
     return {"effect": eff.name, "fit": r, "gain": best.bic - r.bic, "reaches": bool(reaches), "structure": s,
@@ -549,7 +563,7 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
                    + (f" Only {problem.n} measurement(s): very weak evidence either way." if few else ""))
 
     tied = [c for c in cands[1:] if c["delta_bic"] < EVIDENCE_STRONG]
-    fit_fails = floor.exists and best.fitness.passes is False
+    fit_fails = floor.exists and (best.fitness.passes is False or _beyond_noise(best))
     remaining = s_best.any_significant
     if tied:
         names = [best_eff.name] + [c["effect"] for c in tied]

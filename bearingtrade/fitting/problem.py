@@ -81,6 +81,8 @@ class Problem:
     trace = None
     #: rows whose torque is steady (all of a table's): the [uncertainty] band's ratios use them
     steady_rows = None
+    #: text label columns by name (a table's; a trace has none)
+    labels: dict = {}
 
     def __new__(cls, joint=None, data=None, *args, **kwargs):
         # a trace is reduced to bin means and compared along its path: the same calls, another problem
@@ -130,6 +132,12 @@ class Problem:
         self.conditions = {k: np.broadcast_to(np.asarray(v, dtype=float), (self.n,))
                            for k, v in joint.conditions.items()}
         self.conditions.update({k: np.asarray(v, dtype=float)[sel] for k, v in data.conditions.items()})
+        #: the text label columns (lot, build, operator ...), one label per row
+        self.labels = {k: np.asarray(v, dtype=object)[sel] for k, v in getattr(data, "labels", {}).items()
+                       if len(v) == data.n}
+        for eff in getattr(joint, "registry", {}).values():  # a plug-in may read "lot=B": 1 on lot B's rows, else 0
+            for need in eff.needs:
+                self.add_label_indicator(need)
         #: things the user should know about how the data meet the model (printed as warnings)
         self.notes: list[str] = fallback_notes(joint.effects, self.conditions, "the data do")
         self.notes += implausible_warnings(joint.inputs)
@@ -241,13 +249,36 @@ class Problem:
         if self.excluded_lines:
             keep[[i for i, line in enumerate(self.data.lines) if line in set(self.excluded_lines)]] = False
         keep[self.rows[np.asarray(index, dtype=int)]] = False
-        return Problem(self.joint, self.data, self._requested_error_model, self.declared, keep)
+        out = Problem(self.joint, self.data, self._requested_error_model, self.declared, keep)
+        for key in self.label_indicators:
+            out.add_label_indicator(key)
+        return out
 
     # ------------------------------------------------------------------ model and scores
 
     @property
     def available_conditions(self) -> set[str]:
-        return set(self.data.conditions)
+        return set(self.data.conditions) | set(self.label_indicators)
+
+    @property
+    def label_indicators(self) -> list[str]:
+        """The ``label=value`` conditions made from the label columns (see :meth:`add_label_indicator`)."""
+        return self.__dict__.setdefault("_label_indicators", [])
+
+    def add_label_indicator(self, key: str) -> bool:
+        """Make condition ``key`` = ``"lot=B"`` from label column ``lot``: 1.0 on its rows labelled B, else 0.0.
+
+        So an effect can depend on a text label: it ``needs=("lot=B",)`` and reads
+        ``ctx.conditions["lot=B"]``. Returns False when ``key`` names no label column.
+        """
+        name, eq, value = key.partition("=")
+        if not eq or name not in self.labels:
+            return False
+        if key not in self.conditions:
+            self.conditions[key] = (np.asarray([str(v) for v in self.labels[name]], dtype=object) == value
+                                    ).astype(float)
+            self.label_indicators.append(key)
+        return True
 
     def predict(self, settings: Sequence[EffectSetting], inputs: dict | None = None):
         """The model at every row: an :class:`~bearingtrade.model.Evaluation` whose ``torque_Nm`` has n values

@@ -165,7 +165,8 @@ class StructureReport:
 def residual_structure(columns: Mapping[str, ArrayLike], resid: ArrayLike, *,
                        periodic: Iterable[str] = ("rotation_deg", "angle_deg"),
                        sigma_known: bool = False, family_alpha: float = 0.01,
-                       units: Mapping[str, str] | None = None) -> StructureReport:
+                       units: Mapping[str, str] | None = None,
+                       labels: Mapping[str, Any] | None = None) -> StructureReport:
     """Test whether a model's standardized residual still depends on the data's columns.
 
     Parameters
@@ -191,6 +192,10 @@ def residual_structure(columns: Mapping[str, ArrayLike], resid: ArrayLike, *,
     units : mapping of str to str, optional
         Unit of an angle column whose name does not end in it, e.g. ``{"phase": "rad"}``;
         it names the period in the sentence and sets cycles per turn.
+    labels : mapping of str to sequence, optional
+        Text label columns (lot, build, operator ...), n labels each: tested as groups
+        (Kruskal-Wallis over the labels, and label x column slopes;
+        :mod:`bearingtrade.fitting.label_tests`), in the same Holm family.
 
     Returns
     -------
@@ -291,6 +296,7 @@ def residual_structure(columns: Mapping[str, ArrayLike], resid: ArrayLike, *,
                                    _levels_=(levels[a], levels[b]), _reduced_=(reduced[a], reduced[b]))
             _collect(findings, skip, "interaction", [a, b], got)
 
+    _label_findings(labels, keep, n_all, cols, r, sigma_known, findings, skip)
     p_adj = holm_adjust([f["p_value"] for f in findings])
     for f, pa in zip(findings, p_adj):
         f["p_adjusted"] = float(pa)
@@ -304,6 +310,22 @@ def residual_structure(columns: Mapping[str, ArrayLike], resid: ArrayLike, *,
     counts = {t: sum(f["test"] == t for f in findings) for t in TESTS}
     report.method = _method_text(family_alpha, counts)
     return report
+
+
+def _label_findings(labels, keep, n_all, cols, r, sigma_known, findings, skip) -> None:
+    """Label columns as groups: Kruskal-Wallis over the labels, and label x numeric-column slopes."""
+    from .label_tests import label_codes, label_interaction, label_kruskal, usable_label
+    for name, values in (labels or {}).items():
+        if len(values) != n_all:
+            raise ValueError(f"label column {name!r} has {len(values)} values but resid has {n_all}")
+        codes, _ = label_codes(np.asarray(values, dtype=object)[keep])
+        why = usable_label(codes, r.size)
+        if why:
+            skip("all", [name], why)
+            continue
+        _collect(findings, skip, "kruskal", [name], label_kruskal(codes, r))
+        for other, x in cols.items():
+            _collect(findings, skip, "interaction", [name, other], label_interaction(codes, x, r, sigma_known))
 
 
 def holm_adjust(p_values: ArrayLike) -> np.ndarray:
@@ -993,7 +1015,7 @@ def _sentence(f: dict[str, Any], alone: set[str]) -> str:
         direction = ""
         if rho is not None:
             direction = f"; Spearman rho = {rho:+.2f}"
-        groups = f"{f['groups']} {'quantile bins' if f['binned'] else 'values'}"
+        groups = f"{f['groups']} {'quantile bins' if f['binned'] else 'labels' if f.get('label') else 'values'}"
         stat = f"Kruskal-Wallis H = {_fmt(f['statistic'])} over {groups}, p = {p}{adj}{direction}"
         return (f"the residual depends on {cols[0]} ({stat})" if sig else
                 f"no dependence on {cols[0]} is evident ({stat})")
@@ -1023,7 +1045,7 @@ def _sentence(f: dict[str, Any], alone: set[str]) -> str:
         return (f"no periodicity along {cols[0]} is evident (strongest period {per}{turns}, "
                 f"false-alarm p = {p})")
     a, b = cols
-    stat = f"interaction F = {_fmt(f['statistic'])} on (1, {f['dof']}) dof, p = {p}{adj}"
+    stat = f"interaction F = {_fmt(f['statistic'])} on ({f.get('dof_num', 1)}, {f['dof']}) dof, p = {p}{adj}"
     if not sig:
         return f"no {a} x {b} interaction is evident ({stat})"
     main = [c for c in cols if c in alone]
