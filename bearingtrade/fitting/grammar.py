@@ -168,33 +168,34 @@ def terms_for(problem, residual_Nm: np.ndarray) -> list[dict[str, Any]]:
         per = f"per_{suf}"
         tname = "temperature" if col == "temperature_C" else stem
         if mu0:
-          out.append(_term(
-            "linear_mu", f"{tname}_dependent_friction", f"mu linear in {col}", [col], "input",
-            f"mu = mu0 (1 + k ({col} - x0))",
-            f"The sliding friction coefficient changes linearly with {col} (lubricant film and boundary "
-            f"friction vary with {tname}).",
-            {**mu0, f"slope_{per}": _param(0.0, f"1/{unit}", (-INF, INF), 0.1 * kscale,
-                                           "relative change of mu per unit"),
-             ref: _param(xm, unit, (-INF, INF), max(abs(xm), 1.0), "reference x0 (not fitted)", fit=False)},
-            [f"factor = np.maximum(1.0 + slope_{per} * ({acc} - {ref}), 1e-3)",
-             "return {\"sliding_mu\": mu0 * factor}"], needs, changes=("sliding_mu",)))
-          out.append(_term(
-            "exp_mu", f"{tname}_exponential_friction", f"mu exponential in {col}", [col], "input",
-            f"mu = mu0 exp(k ({col} - x0))", f"The sliding friction coefficient changes exponentially with {col}.",
-            {**mu0, f"rate_{per}": _param(0.0, f"1/{unit}", (-20 * kscale, 20 * kscale), 0.1 * kscale, "rate k"),
-             ref: _param(xm, unit, (-INF, INF), max(abs(xm), 1.0), "reference x0 (not fitted)", fit=False)},
-            [f"return {{\"sliding_mu\": mu0 * np.exp(rate_{per} * ({acc} - {ref}))}}"],
-            needs, changes=("sliding_mu",)))
+            out.append(_term(
+                "linear_mu", f"{tname}_dependent_friction", f"mu linear in {col}", [col], "input",
+                f"mu = mu0 (1 + k ({col} - x0))",
+                f"The sliding friction coefficient changes linearly with {col} (lubricant film and boundary "
+                f"friction vary with {tname}).",
+                {**mu0, f"slope_{per}": _param(0.0, f"1/{unit}", (-5 * kscale, 5 * kscale), 0.1 * kscale,
+                                               "relative change of mu per unit"),
+                 ref: _param(xm, unit, (-INF, INF), max(abs(xm), 1.0), "reference x0 (not fitted)", fit=False)},
+                [f"factor = np.maximum(1.0 + slope_{per} * ({acc} - {ref}), 1e-3)",
+                 "return {\"sliding_mu\": mu0 * factor}"], needs, changes=("sliding_mu",)))
+            out.append(_term(
+                "exp_mu", f"{tname}_exponential_friction", f"mu exponential in {col}", [col], "input",
+                f"mu = mu0 exp(k ({col} - x0))", f"The sliding friction coefficient changes exponentially with {col}.",
+                {**mu0, f"rate_{per}": _param(0.0, f"1/{unit}", (-20 * kscale, 20 * kscale), 0.1 * kscale, "rate k"),
+                 ref: _param(xm, unit, (-INF, INF), max(abs(xm), 1.0), "reference x0 (not fitted)", fit=False)},
+                [f"return {{\"sliding_mu\": mu0 * np.exp(rate_{per} * ({acc} - {ref}))}}"],
+                needs, changes=("sliding_mu",)))
         if alpha0:
-          out.append(_term(
-            "linear_hys", f"{tname}_dependent_hysteresis", f"hysteresis loss linear in {col}", [col], "input",
-            f"alpha = alpha0 (1 + k ({col} - x0))", f"The material hysteresis loss factor changes linearly with {col}.",
-            {**alpha0, f"slope_{per}": _param(0.0, f"1/{unit}", (-INF, INF), 0.1 * kscale,
-                                              "relative change of alpha per unit"),
-             ref: _param(xm, unit, (-INF, INF), max(abs(xm), 1.0), "reference x0 (not fitted)", fit=False)},
-            [f"factor = np.maximum(1.0 + slope_{per} * ({acc} - {ref}), 1e-3)",
-             "return {\"hysteresis_loss_factor\": alpha0 * factor}"], needs,
-            changes=("hysteresis_loss_factor",)))
+            out.append(_term(
+                "linear_hys", f"{tname}_dependent_hysteresis", f"hysteresis loss linear in {col}", [col], "input",
+                f"alpha = alpha0 (1 + k ({col} - x0))",
+                f"The material hysteresis loss factor changes linearly with {col}.",
+                {**alpha0, f"slope_{per}": _param(0.0, f"1/{unit}", (-5 * kscale, 5 * kscale), 0.1 * kscale,
+                                                  "relative change of alpha per unit"),
+                 ref: _param(xm, unit, (-INF, INF), max(abs(xm), 1.0), "reference x0 (not fitted)", fit=False)},
+                [f"factor = np.maximum(1.0 + slope_{per} * ({acc} - {ref}), 1e-3)",
+                 "return {\"hysteresis_loss_factor\": alpha0 * factor}"], needs,
+                changes=("hysteresis_loss_factor",)))
         if mu0 and col == SPEED_COLUMN and levels >= 4 and pos.size >= 2:
             vs = float(np.min(pos))
             out.append(_term(
@@ -232,14 +233,17 @@ def terms_for(problem, residual_Nm: np.ndarray) -> list[dict[str, Any]]:
     names = list(numeric)
     for i, a in enumerate(names):
         for b in names[i + 1:]:
-            za, zb = (numeric[a] - numeric[a].mean()) / numeric[a].std(), (numeric[b] - numeric[b].mean()) / numeric[b].std()
+            za = (numeric[a] - numeric[a].mean()) / numeric[a].std()
+            zb = (numeric[b] - numeric[b].mean()) / numeric[b].std()
             if np.ptp(za * zb) <= 1e-9:
                 continue
             sa, sb = _unit_suffix(a), _unit_suffix(b)
-            pa = {f"mean_{_stem(a)}_{sa}": _param(float(numeric[a].mean()), _unit(a), fit=False, doc="mean (not fitted)"),
+            pa = {f"mean_{_stem(a)}_{sa}": _param(float(numeric[a].mean()), _unit(a), fit=False,
+                                                  doc="mean (not fitted)"),
                   f"sd_{_stem(a)}_{sa}": _param(float(numeric[a].std()), _unit(a), (0.0, INF), fit=False,
                                                doc="standard deviation (not fitted)"),
-                  f"mean_{_stem(b)}_{sb}": _param(float(numeric[b].mean()), _unit(b), fit=False, doc="mean (not fitted)"),
+                  f"mean_{_stem(b)}_{sb}": _param(float(numeric[b].mean()), _unit(b), fit=False,
+                                                  doc="mean (not fitted)"),
                   f"sd_{_stem(b)}_{sb}": _param(float(numeric[b].std()), _unit(b), (0.0, INF), fit=False,
                                                doc="standard deviation (not fitted)")}
             keys = list(pa)

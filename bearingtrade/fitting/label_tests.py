@@ -46,22 +46,32 @@ def usable_label(codes: np.ndarray, n: int) -> str | None:
 
 
 def label_kruskal(codes: np.ndarray, resid: np.ndarray) -> dict[str, Any] | str:
-    """Kruskal-Wallis H of the residual over the label groups (ties corrected); no direction (labels have no order)."""
-    from scipy import stats
+    """Kruskal-Wallis H of the residual over the label groups (ties corrected); no direction (labels have no order).
+
+    H = 12/(n(n+1)) sum_g R_g^2/n_g - 3(n+1), divided by 1 - sum(t^3 - t)/(n^3 - n) for ties,
+    chi-square on G - 1 dof (Kruskal & Wallis 1952; the same statistic as ``scipy.stats.kruskal``,
+    written out so that the structure tests do not import scipy.stats, which costs seconds).
+    """
+    from scipy import special
     r = np.asarray(resid, dtype=float)
     n = r.size
     if n < 6:
         return f"only {n} rows (Kruskal-Wallis needs at least 6)"
-    groups = [r[codes == g] for g in np.unique(codes)]
-    if len(groups) < 2:
-        return "the label column has a single value"
     if np.ptp(r) <= 0:
         return "the residual is constant"
-    h, p = stats.kruskal(*groups)
-    if not math.isfinite(h):
-        return "the residual is constant within every label"
-    return {"statistic": float(h), "statistic_name": "Kruskal-Wallis H", "p_value": float(p),
-            "dof": len(groups) - 1, "groups": len(groups), "binned": False, "spearman_rho": None, "label": True}
+    u, inv, cnt = np.unique(r, return_inverse=True, return_counts=True)
+    ranks = (np.cumsum(cnt) - (cnt - 1) / 2.0)[inv.reshape(-1)]
+    counts = np.bincount(codes)
+    used = counts > 0
+    g = int(used.sum())
+    if g < 2:
+        return "the label column has a single value"
+    sums = np.bincount(codes, weights=ranks)
+    tie = 1.0 - float(np.sum(cnt.astype(float) ** 3 - cnt)) / (float(n) ** 3 - n)
+    h = (12.0 / (n * (n + 1.0)) * float(np.sum(sums[used] ** 2 / counts[used])) - 3.0 * (n + 1)) / tie
+    h = max(h, 0.0)
+    return {"statistic": float(h), "statistic_name": "Kruskal-Wallis H", "p_value": float(special.chdtrc(g - 1, h)),
+            "dof": g - 1, "groups": g, "binned": False, "spearman_rho": None, "label": True}
 
 
 def _main(x: np.ndarray) -> np.ndarray:

@@ -170,7 +170,7 @@ def _describe(problem: Problem, term, eff, r: FitResult, final: FitResult, null:
         "columns": term["columns"], "physics": term["physics"], "params": values, "stderr": errs,
         "units": {k: p["unit"] for k, p in term["params"].items() if p["fit"]},
         "settings": {k: p["default"] for k, p in term["params"].items() if not p["fit"]},
-        "refitted": {st.name: v for st, v in ((st, r.params().get(st.name)) for st in r.settings) if v and st.name != eff.name},
+        "refitted": {name: v for name, v in r.params().items() if name != eff.name},
         "rmse_Nm": r.rmse_Nm, "rms_over_noise": ratio, "fitness": f.to_dict(), "reaches_noise": reaches,
         "structure_left": [x["sentence"] for x in s.significant],
         "bic": r.bic, "delta_bic_vs_library": r.bic - final.bic, "delta_bic_vs_none": r.bic - null.bic,
