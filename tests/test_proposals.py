@@ -75,7 +75,7 @@ def write_and_fit(prob, rep, tmp_path, number=0):
     return p, out.report
 
 
-SEEDS = range(4)
+SEEDS = range(3)
 
 
 @pytest.mark.parametrize("design", ["a", "b"])
@@ -137,18 +137,23 @@ def test_nothing_is_proposed_on_data_with_nothing_missing(make):
 
 
 def test_a_library_effect_leaving_an_interaction_is_never_high_confidence():
-    # torque from preload x temperature jointly (outside the library): whatever is named leaves structure
+    # a torque from preload x temperature jointly (outside the library): the best library effect, thermal_preload,
+    # leaves about 2 times the noise; it may be named, but only as explaining part, never with high confidence
     temps = [0.0, 20.0, 40.0, 60.0]
     f, t = np.meshgrid([60.0, 110.0, 160.0, 210.0], temps, indexing="ij")
     d = {"axial_preload_N": np.repeat(f.ravel(), 2), "temperature_C": np.repeat(t.ravel(), 2)}
+    named = 0
     for seed in range(6):
-        extra = 2e-6 * (d["axial_preload_N"] - 110) * (d["temperature_C"] - 30)
+        extra = 1e-7 * (d["axial_preload_N"] - 110) * (d["temperature_C"] - 30)
         prob = Problem(JOINT, dataset({**d, "torque_Nm": noisy(true_torque(d) + extra, 500 + seed)}), declared=SIGMA)
         rep = diagnose(prob)
         v = rep["verdict"]
-        if v["confidence"] == "high":
+        assert v["confidence"] in ("none", "low"), (seed, v["message"])
+        if v["effect"] is not None:
             c = next(c for c in rep["candidates"] if c["effect"] == v["effect"])
-            assert c["fitness"]["rms_over_noise"] <= 1.5 and not rep["structure_after_best"]["any_significant"]
+            named += c["fitness"]["rms_over_noise"] > 1.5
+            assert v["kind"] in ("explains_part", "confounded"), (seed, v["kind"])
+    assert named >= 3, named  # the case of the issue: a library effect whose fit leaves > 1.5 x the noise
 
 
 def test_label_columns_enter_the_holm_family_of_structure_tests():

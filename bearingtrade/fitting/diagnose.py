@@ -35,7 +35,7 @@ from .compare import SETTLE_NOISE, row_table, structure
 from .fit import FitResult, cross_validated_rmse, cv_groups, fit, free_input_candidates
 from .model_form import model_form_candidates
 from .problem import Problem
-from .proposals import needs_search, propose, sentence as proposal_sentence
+from .proposals import needs_search, not_searched, propose, sentence as proposal_sentence
 
 EVIDENCE_STRONG = 6.0
 EVIDENCE_VERY_STRONG = 10.0
@@ -337,10 +337,11 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
     verdict = _verdict(problem, null, results, cands, s_null, s_best, hint, robust_info, cv_null, follow, c_hat,
                        retune)
     final = verdict.pop("_final")
-    proposals = {"searched": False, "reason": "the library answer leaves no structure and no misfit", "proposals": []}
+    label = " + ".join([verdict["effect"], *verdict.get("also", [])]) if verdict.get("effect") else \
+        "the model as configured"
+    proposals = not_searched("a unit slip is suspected" if hint else
+                             "the library answer leaves no significant structure and no misfit beyond the noise", label)
     if not hint and needs_search(problem, final, structure(problem, final.predicted, final.k)):
-        label = " + ".join([verdict["effect"], *verdict.get("also", [])]) if verdict.get("effect") else \
-            "the model as configured"
         proposals = propose(problem, refit_existing, final, label, null, c_hat, registry)
         verdict["message"] += proposal_sentence(proposals)
     if retune is not None:  # the values of the model the verdict rests on (with the named effect, if any)

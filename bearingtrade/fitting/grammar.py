@@ -19,7 +19,7 @@ The rules (x a numeric column, x0 its median, the reference; T_steady the model'
 ``label_scale`` T *= 1 + s_g on rows labelled g       a scale by a label column (one fraction per label
                                                       but the most common one, the reference)
 ``label_step``  T += d_g on rows labelled g           a step by a label column
-``product``     T *= 1 + k z_a z_b                    the product of two columns (an interaction),
+``product``     T += c z_a z_b                        the product of two columns (an interaction),
                                                       z the column standardized over the data
 ``stribeck``    mu -> mu (1 + a exp(-|v|/v_s))        a Stribeck-like rise of friction at low speed
 ``approach``    T += A (1 - exp(-x/x_c))              an exponential approach in rotation or time
@@ -249,13 +249,13 @@ def terms_for(problem, residual_Nm: np.ndarray) -> list[dict[str, Any]]:
             keys = list(pa)
             out.append(_term(
                 "product", f"{_stem(a)}_{_stem(b)}_interaction", f"{a} x {b}", [a, b], "torque",
-                f"T = k z_a z_b T_steady,  z = (x - mean) / sd", f"The friction changes with {a} and {b} jointly "
+                f"T = c z_a z_b,  z = (x - mean) / sd", f"A torque that grows with {a} and {b} jointly "
                 f"(the product of the two, standardized), beyond what the model gives either alone.",
-                {"coefficient": _param(0.0, "-", (-0.9, 0.9), 0.01, "relative change per sd of each"), **pa},
+                {"coefficient_Nm": _param(0.0, "N*m", (-1.0, 1.0), scale_T, "torque per sd of each"), **pa},
                 [f"za = ({_access(a, problem)} - {keys[0]}) / {keys[1]}",
                  f"zb = ({_access(b, problem)} - {keys[2]}) / {keys[3]}",
-                 "return coefficient * za * zb * ctx.steady_torque_Nm"],
-                _needs(a, problem) + _needs(b, problem), after_steady=True))
+                 "return coefficient_Nm * za * zb"],
+                _needs(a, problem) + _needs(b, problem)))
     from .label_tests import label_codes, usable_label
     for lab, values in getattr(problem, "labels", {}).items():
         codes, levels = label_codes(values)

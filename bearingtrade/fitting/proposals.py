@@ -101,17 +101,24 @@ def held_out_rmse(problem: Problem, result: FitResult, folds: list[np.ndarray]) 
     return float(np.sqrt(np.mean(err**2)))
 
 
+RULE = (f"proposed when the BIC beats the best library answer and adding nothing by {EVIDENCE_STRONG:g}, every "
+        f"fitted parameter is determined, and it predicts held-out rows ({HELD_OUT_FOLDS}-fold over setting groups) "
+        f"better than the library answer")
+
+
+def not_searched(reason: str, library_answer: str | None = None) -> dict[str, Any]:
+    """The ``proposals`` record of a diagnosis that did not search the grammar, and why."""
+    return {"searched": False, "reason": reason, "library_answer": library_answer, "tried": 0, "proposals": [],
+            "rule": RULE, "library_held_out_rmse_Nm": None}
+
+
 def propose(problem: Problem, refit_existing, final: FitResult, final_label: str, null: FitResult,
             c_hat: float = 1.0, registry=None) -> dict[str, Any]:
     """Search the grammar for a term that the best library answer misses (see the module notes).
 
     Returns ``{"searched", "reason", "library_answer", "library_held_out_rmse_Nm", "tried", "proposals"}``.
     """
-    out: dict[str, Any] = {"searched": False, "reason": "", "library_answer": final_label, "tried": 0,
-                           "proposals": [], "rule": (f"proposed when the BIC beats the best library answer and "
-                                                     f"adding nothing by {EVIDENCE_STRONG:g}, every fitted parameter "
-                                                     f"is determined, and it predicts held-out rows ({HELD_OUT_FOLDS}"
-                                                     f"-fold over setting groups) better than the library answer")}
+    out = not_searched("", final_label)
     if problem.trace is not None:
         out["reason"] = "not for rig traces (bin means along a path)"
         return out
