@@ -14,6 +14,7 @@ import pytest
 
 from bearingtrade.effects.plugins import build_registry
 from bearingtrade.fitting.diagnose import diagnose
+from bearingtrade.fitting.grammar import terms_for
 from bearingtrade.fitting.noise import DeclaredNoise
 from bearingtrade.fitting.problem import Problem
 from bearingtrade.fitting.residuals import residual_structure
@@ -239,3 +240,16 @@ def test_cli_write_plugin_with_nothing_proposed_writes_nothing(tmp_path):
     assert res.exit_code == 2 and "nothing to write" in res.output and not plug.exists()
     res, _ = cli("diagnose", HINGE, data, "--sigma", "2%", "--write-plugin", tmp_path / "x.txt")
     assert res.exit_code == 2 and ".py" in res.output
+
+
+def test_a_harmonic_is_proposed_only_where_the_span_resolves_it():
+    from test_honest_diagnosis import ripple_problem
+    for seed in range(2):
+        # 24 ripples per turn of 3e-4 N*m over one turn: the order, amplitude and noise are recovered
+        rep = diagnose(ripple_problem(seed, column="angle_deg", declared=SIGMA))
+        top = rep["proposals"]["proposals"][0]
+        assert top["effect"] == "ripple_24_per_turn" and top["columns"] == ["angle_deg"]
+        assert abs(top["params"]["amplitude_Nm"]) == pytest.approx(3e-4, rel=0.1) and top["rms_over_noise"] < 1.25
+        # the same ripple over 20 deg holds 1.3 cycles: the grammar has no harmonic for it
+        prob = ripple_problem(seed, column="angle_deg", angles=np.arange(0, 20.0, 0.5), declared=SIGMA)
+        assert not any(t["rule"] == "harmonic" for t in terms_for(prob, prob.y - prob.y.mean()))

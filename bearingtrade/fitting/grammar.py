@@ -42,7 +42,7 @@ from ..spec import INPUTS, unit_of
 #: A harmonic is proposed only when the angle's span holds at least this many of its cycles.
 MIN_CYCLES = 2.0
 #: Highest harmonic (cycles per turn) tried.
-MAX_HARMONIC = 12
+MAX_HARMONIC = 36
 #: Columns read as time or rotation for an exponential approach.
 APPROACH_COLUMNS = ("rotation_deg", "time_s", "cycles", "revolutions")
 SPEED_COLUMN = "speed_deg_s"
