@@ -44,6 +44,8 @@ HELD_OUT_SEED = 20261223
 MAX_PROPOSALS = 5
 #: Fewest rows for a search (each term has 1-3 parameters and must be checked on held-out rows).
 MIN_ROWS = 12
+#: Most rows for a search: each of ~10 terms is fitted, and refitted on 4 folds, on every row.
+MAX_ROWS = 20000
 
 
 def needs_search(problem: Problem, final: FitResult, s_final) -> bool:
@@ -124,6 +126,10 @@ def propose(problem: Problem, refit_existing, final: FitResult, final_label: str
         return out
     if problem.n < MIN_ROWS:
         out["reason"] = f"only {problem.n} rows (a proposal needs at least {MIN_ROWS})"
+        return out
+    if problem.n > MAX_ROWS:
+        out["reason"] = (f"{problem.n} rows: the grammar is searched on at most {MAX_ROWS} (diagnose a subsample of "
+                         f"the file to search it)")
         return out
     out["searched"] = True
     residual = problem.y - final.predicted
