@@ -339,9 +339,10 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
     final = verdict.pop("_final")
     label = " + ".join([verdict["effect"], *verdict.get("also", [])]) if verdict.get("effect") else \
         "the model as configured"
-    proposals = not_searched("a unit slip is suspected" if hint else
-                             "the library answer leaves no significant structure and no misfit beyond the noise", label)
-    if not hint and needs_search(problem, final, structure(problem, final.predicted, final.k)):
+    proposals = not_searched("a unit slip is suspected" if hint else "not for rig traces" if problem.trace is not None
+                             else "the library answer leaves no significant structure and no misfit beyond the noise",
+                             label)
+    if not hint and problem.trace is None and needs_search(problem, final, structure(problem, final.predicted, final.k)):
         proposals = propose(problem, refit_existing, final, label, null, c_hat, registry)
         verdict["message"] += proposal_sentence(proposals)
     if retune is not None:  # the values of the model the verdict rests on (with the named effect, if any)
