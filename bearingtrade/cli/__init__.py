@@ -7,6 +7,7 @@ by default, one JSON document with ``--json``. Commands are grouped by module: :
 
 from . import measure, studies, trade  # noqa: F401  (registers the commands)
 from . import traces  # noqa: F401  (registers loop and simulate)
+from . import report  # noqa: F401  (registers report)
 from .common import app
 
 
