@@ -242,12 +242,12 @@ def _headline(joint: Joint, plots, warn, say) -> tuple[list[dict], dict]:
                             "(examples/hinge_design.toml shows one).")
     numbers["stress_MPa"] = shown / 1e6
     numbers["stress_allowable_MPa"] = stress["limit"] / 1e6 if stress else None
-    cards.append({"label": "Pair axial stiffness", "cells": [cell(st["pair_axial_N_per_um"], "pair_axial_N_per_um",
+    cards.append({"label": "Pair axial stiffness", "cells": [cell(st["pair_axial_N_per_um"], "pair_axial_stiffness_N_per_um",
                                                                   unit="N/µm")]})
     cards.append({"label": "Gapping load (external axial)", "cells": [cell(d["gapping_load_N"], "gapping_load_N", unit="N"),
                                                                       cell(d["gapping_ratio"], text=f"{fmt(d['gapping_ratio'])} × preload")]})
     comp = [[k, cell(v, unit="N·m"), cell(v / NM_PER_OZIN, unit="oz-in"),
-             cell(t["components_share"][k], text=f"{100 * t['components_share'][k]:.1f} %")]
+             cell(100 * t["components_share"][k], text=f"{100 * t['components_share'][k]:.1f} %")]
             for k, v in t["components_Nm"].items()]
     comp.append(["total", cell(t["torque_Nm"], unit="N·m"), cell(t["torque_ozin"], unit="oz-in"), "100 %"])
     s["tables"].insert(0, table("Friction torque and its breakdown (Eq. 35" + (" + effects)" if t["effects"] else ")"),
