@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run test plots bench readme clean
+.PHONY: install run test browser plots report bench readme clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -17,8 +17,26 @@ install: $(STAMP)
 run: $(STAMP)
 	$(VENV)/bin/bearingtrade torque configs/hinge.toml
 
-test: $(STAMP)
-	$(PY) -m pytest -q
+test: $(STAMP) browser
+	$(PY) -m pytest -q -rs
+
+# headless Chromium for the report's browser test (tests/test_report_browser.py): installed when missing and we
+# are root with apt-get; otherwise (or if the install fails) that test is skipped, and says so in the summary
+browser:
+	@if [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriver ]; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "installing chromium and chromium-driver for the report's browser test"; \
+	    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver \
+	      >/dev/null) || echo "could not install chromium: the report's browser test will be skipped"; \
+	  else \
+	    echo "no chromium/chromium-driver (and not root with apt-get): the report's browser test will be skipped"; \
+	  fi; \
+	fi
+
+# the design-review report (HTML, Markdown, JSON) on the default joint, the example data and rig trace
+report: $(STAMP)
+	$(VENV)/bin/bearingtrade report configs/hinge.toml --data examples/hinge_synthetic.csv \
+	  --trace examples/rig_trace.csv --sigma 2% -o report --force
 
 plots: $(STAMP)
 	mkdir -p plots
@@ -41,4 +59,4 @@ readme: $(STAMP)
 	$(PY) docs/readme_outputs.py
 
 clean:
-	rm -rf $(VENV) plots build *.egg-info
+	rm -rf $(VENV) plots report build *.egg-info

@@ -16,3 +16,28 @@ TABLE1 = dict(SPEC_TABLE1)
 @pytest.fixture
 def table1():
     return dict(TABLE1)
+
+
+@pytest.fixture(scope="session")
+def full_report(tmp_path_factory):
+    """One ``report`` folder of a joint with [drive] and [uncertainty], the example data and the rig trace
+    (small studies: the tests check the report, not the statistics). Returns (folder, CliRunner result)."""
+    from typer.testing import CliRunner
+
+    from bearingtrade.cli import app
+    from bearingtrade.reporting import review
+    root = Path(__file__).parents[1]
+    mp = pytest.MonkeyPatch()
+    mp.setattr(review, "UNCERTAINTY_DRAWS", 1024)
+    mp.setattr(review, "SOBOL_BASE", 128)
+    mp.setattr(review, "SOBOL_BOOTSTRAP", 20)
+    out = tmp_path_factory.mktemp("report") / "out"
+    try:
+        r = CliRunner().invoke(app, ["report", str(root / "configs" / "hinge_deploy.toml"),
+                                     "--data", str(root / "examples" / "hinge_synthetic.csv"),
+                                     "--trace", str(root / "examples" / "rig_trace.csv"), "--sigma", "2%",
+                                     "-o", str(out)])
+    finally:
+        mp.undo()
+    assert r.exit_code == 0, r.stderr
+    return out, r

@@ -83,18 +83,9 @@ def leftovers(parent: Path, name: str):
     return [p for p in parent.iterdir() if p.name.startswith(f".{name}.")]
 
 
-@pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    """One full report (joint with [drive] and [uncertainty], data and trace), shared by the checks below."""
-    mp = pytest.MonkeyPatch()
-    mp.setattr(review, "UNCERTAINTY_DRAWS", 1024)
-    mp.setattr(review, "SOBOL_BASE", 128)
-    mp.setattr(review, "SOBOL_BOOTSTRAP", 20)
-    out = tmp_path_factory.mktemp("rep") / "out"
-    r = run("report", DEPLOY, "--data", DATA, "--trace", TRACE, "--sigma", "2%", "-o", out)
-    mp.undo()
-    assert r.exit_code == 0, r.stderr
-    return out, r
+@pytest.fixture
+def built(full_report):
+    return full_report
 
 
 def test_report_writes_three_renderings(built):
@@ -199,13 +190,11 @@ def test_missing_sections_say_what_to_add(tmp_path):
     assert [f["file"] for f in by["how_sure"]["figures"]] == []
 
 
-def test_quiet_silences_progress(tmp_path):
-    r = run("report", HINGE, "-o", tmp_path / "a", "--quiet")
+def test_quiet_silences_progress(tmp_path, built):
+    assert "report: uncertainty and sensitivity" in built[1].stderr  # progress, without --quiet
+    r = run("report", "-o", tmp_path / "a", "--quiet")
     assert r.exit_code == 0, r.stderr
     assert r.stderr == ""
-    r = run("report", HINGE, "-o", tmp_path / "b")
-    assert r.exit_code == 0
-    assert "report: uncertainty and sensitivity" in r.stderr
 
 
 def test_existing_folder_is_refused_without_force(tmp_path):
@@ -239,13 +228,13 @@ def test_a_bad_data_file_leaves_nothing(tmp_path):
 
 
 def test_a_failure_while_writing_leaves_nothing(tmp_path, monkeypatch):
-    from bearingtrade.reporting import plots_studies
+    from bearingtrade.reporting import plots_review
 
     def boom(*a, **k):
         raise OSError(28, "No space left on device")
-    monkeypatch.setattr(plots_studies, "plot_sensitivity", boom)
+    monkeypatch.setattr(plots_review, "plot_breakdown", boom)
     out = tmp_path / "out"
-    r = run("report", HINGE, "-o", out, "--quiet")
+    r = run("report", "-o", out, "--quiet")
     assert r.exit_code != 0
     assert not out.exists() and leftovers(tmp_path, "out") == []
 
