@@ -134,6 +134,13 @@ def build_review(joint: Joint, *, data: Path | None = None, trace: Path | None =
     sure = _how_sure(joint, plots, warn)
     meas = _measurements(joint, problem, data, trace_obj, trace, plots, warn, say)
     prov = _provenance(joint, data, trace, command, now)
+    mn = meas["numbers"]
+    if "rmse_Nm" in mn:  # the measurements' key figure: the model's error as configured, and the diagnosis
+        head_data["numbers"]["measured_rmse_Nm"] = mn["rmse_Nm"]
+        v = meas["details"]["diagnose"]["verdict"]
+        head.append({"label": "Model vs measurements (diagnose)", "status": f"{v['confidence']} confidence" if v["confidence"] != "none"
+                     else None, "cells": [cell(mn["rmse_Nm"], "measured_rmse_Nm", unit="N·m rms"),
+                                          cell(None, text=v["headline"])]})
     hs = head_data["section"]
     hs["tables"].append(table("Every warning", ["section", "warning"],
                               [[w["section"], w["message"]] for w in warnings] or [["-", "none"]]))
@@ -271,8 +278,7 @@ def _headline(joint: Joint, plots, warn, say) -> tuple[list[dict], dict]:
     if d["checks"]:
         s["tables"].insert(2, table("Design limits ([limits]; margin = allowable/actual − 1, or actual/required − 1)",
                                     ["check", "limit", "actual", "unit", "margin", "result"],
-                                    [[c["name"], cell(c["limit"]), cell(c["actual"]), c["unit"], pct(c["margin"]),
-                                      "pass" if c["passes"] else "FAIL"] for c in d["checks"]]))
+                                    [_check_row(c) for c in d["checks"]]))
     else:
         s["missing"].append("No design limits: add a [limits] table (allowable stress, least axial or radial "
                             "stiffness, launch load) to get pass/fail checks and the constraint boundaries of the map.")
@@ -290,6 +296,17 @@ def _headline(joint: Joint, plots, warn, say) -> tuple[list[dict], dict]:
 
 
 # ----------------------------------------------------------------------------- 2. trades
+
+#: SI unit of a check -> (scale, the unit the report shows)
+CHECK_UNITS = {"Pa": (1e-6, "MPa"), "N/m": (1e-6, "N/µm"), "N*m/rad": (1e-3, "N·m/mrad")}
+
+
+def _check_row(c: dict) -> list:
+    k, unit = CHECK_UNITS.get(c["unit"], (1.0, c["unit"]))
+    scaled = lambda x: None if x is None else x * k  # noqa: E731
+    return [c["name"], cell(scaled(c["limit"]), text=("≤ " if c["sense"] == "max" else "≥ ") + fmt(scaled(c["limit"]))),
+            cell(scaled(c["actual"])), unit, pct(c["margin"]), "pass" if c["passes"] else "FAIL"]
+
 
 def _trades(joint: Joint, plots, warn) -> dict:
     from . import plots as P

@@ -47,6 +47,7 @@ p.note { color: var(--dim); font-size: 0.85rem; }
 .missing { border-left: 4px solid var(--warn); background: #fff6e0; padding: 6px 10px; margin: 8px 0;
            font-size: 0.9rem; overflow-wrap: anywhere; }
 .missing b { color: var(--warn); }
+.missing ul { margin: 2px 0 0; padding-left: 20px; }
 .verdict { border-left: 4px solid var(--accent); background: #eaf1fb; padding: 8px 12px; margin: 10px 0;
            overflow-wrap: anywhere; }
 figure { margin: 12px 0; break-inside: avoid; page-break-inside: avoid; }
@@ -134,8 +135,11 @@ def render_html(doc: dict[str, Any], images: dict[str, bytes]) -> str:
         if s.get("verdict"):
             v = s["verdict"]
             parts.append(f'<div class="verdict"><b>{_e(v["label"])}:</b> {_e(v["text"])}</div>')
-        for m in s["missing"]:
-            parts.append(f'<div class="missing"><b>What to add:</b> {_e(m)}</div>')
+        if len(s["missing"]) == 1:
+            parts.append(f'<div class="missing"><b>What to add:</b> {_e(s["missing"][0])}</div>')
+        elif s["missing"]:
+            parts.append('<div class="missing"><b>What to add:</b><ul>' + "".join(f"<li>{_e(m)}</li>" for m in
+                                                                               s["missing"]) + "</ul></div>")
         for f in s["figures"]:
             data = base64.b64encode(images[f["file"]]).decode("ascii")
             parts.append(f'<figure><img src="data:image/png;base64,{data}" alt="{_e(f["caption"])}">'
