@@ -261,3 +261,23 @@ def test_fmt_is_four_significant_figures():
     assert review.fmt(311.08) == "311.1"
     assert review.fmt(24) == "24"
     assert review.fmt(None) == "-" and review.fmt(float("nan")) == "-"
+
+
+def test_limits_give_the_allowable_and_the_constraint_boundaries(tmp_path):
+    out = tmp_path / "r"
+    r = run("report", ROOT / "examples" / "hinge_design.toml", "-o", out, "--quiet")
+    assert r.exit_code == 0, r.stderr
+    doc = json.loads((out / "report.json").read_text())
+    h = doc["numbers"]["headline"]
+    t = json.loads(run("torque", ROOT / "examples" / "hinge_design.toml", "--json").stdout)
+    stress = next(c for c in t["design"]["checks"] if c["name"] == "contact_stress")
+    assert h["stress_allowable_MPa"] == pytest.approx(stress["limit"] / 1e6, rel=1e-12)
+    assert h["stress_passes"] is stress["passes"]
+    card = next(c for c in doc["headline"] if c["label"].startswith("Contact stress"))
+    assert card["status"] == ("pass" if stress["passes"] else "FAIL")
+    by = {s["id"]: s for s in doc["sections"]}
+    assert by["trades"]["missing"] == []
+    assert any(t["title"].startswith("Design limits") for t in by["headline"]["tables"])
+    ridge = doc["numbers"]["trades"]["ridge"]
+    assert all("constrained_optimum_angle_deg" in row for row in ridge)
+    assert not any("[limits]" in m for m in by["headline"]["missing"])

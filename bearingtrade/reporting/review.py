@@ -23,6 +23,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from ..errors import BearingtradeError
 from ..model import Joint
 from ..units import NM_PER_OZIN
 from . import reports as R
@@ -201,11 +202,15 @@ def _headline(joint: Joint, plots, warn, say) -> tuple[list[dict], dict]:
                    else cell(None, "breakaway_deg", text="never (friction exceeds gravity)")]},
     ]
     # the NASA-STD-5017B margin over the travel
-    margin = None
+    margin, failed = None, None
     if joint.drive:
         say("torque margin over the travel (NASA-STD-5017B)")
         from .studies import margin_report
-        margin = margin_report(joint)
+        try:
+            margin = margin_report(joint)
+        except BearingtradeError as exc:
+            failed = str(exc)
+    if margin is not None:
         warn("headline", margin["warnings"])
         numbers.update({"margin_min": margin["min_margin"], "margin_angle_deg": margin["angle_at_min_deg"],
                         "margin_passed": margin["passed"], "margin_verdict": margin["verdict"],
@@ -228,6 +233,10 @@ def _headline(joint: Joint, plots, warn, say) -> tuple[list[dict], dict]:
         rows.append(["sum, factored", "", "", "", cell(m["factored_total_Nm"], unit="N·m")])
         s["tables"].append(table(f"Torques at {fmt(m['angle_at_min_deg'])} deg, where the margin is smallest "
                                  f"({m['standard']})", ["torque", "source", "factor", "torque", "factored"], rows))
+    elif failed:
+        cards.append({"label": "Torque margin (NASA-STD-5017B)", "status": "not computed",
+                      "cells": [cell(None, "margin_min", text="see below")]})
+        s["missing"].append(f"The torque margin could not be computed: {failed}")
     else:
         cards.append({"label": "Torque margin (NASA-STD-5017B)", "status": "not computed",
                       "cells": [cell(None, "margin_min", text="needs [drive]")]})
@@ -401,9 +410,14 @@ def _how_sure(joint: Joint, plots, warn) -> dict:
         return {"section": s, "numbers": {}, "details": {}}
     from . import plots_studies
     from .studies import sensitivity_report, uncertainty_report
-    u, draws = uncertainty_report(joint, UNCERTAINTY_DRAWS)
+    try:
+        u, draws = uncertainty_report(joint, UNCERTAINTY_DRAWS)
+        sens = sensitivity_report(joint, SOBOL_BASE, n_boot=SOBOL_BOOTSTRAP)
+    except BearingtradeError as exc:
+        s["available"] = False
+        s["missing"].append(f"The Monte Carlo and Sobol' indices could not be computed: {exc}")
+        return {"section": s, "numbers": {}, "details": {}}
     warn("how sure", u["warnings"])
-    sens = sensitivity_report(joint, SOBOL_BASE, n_boot=SOBOL_BOOTSTRAP)
     warn("how sure", sens["warnings"])
     plots["uncertainty.png"] = lambda path, r=u, d=draws: plots_studies.plot_uncertainty(r, d, path)
     plots["sensitivity.png"] = lambda path, r=sens: plots_studies.plot_sensitivity(r, path)
@@ -501,10 +515,16 @@ def _measurements(joint: Joint, problem, data, trace_obj, trace_path, plots, war
         s["figures"].append({"file": "diagnose.png", "caption": f"Diagnose: {v['headline']}."})
         effects = [v["effect"]] + list(v.get("also") or []) if v.get("effect") else []
         effects = [e for e in effects if e in joint.registry]
+        out = None
         if effects and v["kind"] != "scale_mismatch":
             from ..fitting.workflow import fit_workflow, summary_line
             say(f"fit {', '.join(effects)}")
-            out = fit_workflow(problem, effects).report
+            try:
+                out = fit_workflow(problem, effects).report
+            except BearingtradeError as exc:
+                out = None
+                s["paragraphs"].append(f"The fit of {', '.join(effects)} failed: {exc}")
+        if out is not None:
             details["fit"] = out
             plots["fit.png"] = lambda path, r=out: P.plot_fit(r, path)
             mb, ma = out["metrics_before"], out["metrics_after"]
@@ -523,7 +543,7 @@ def _measurements(joint: Joint, problem, data, trace_obj, trace_path, plots, war
                                    f"{fmt(ma['rmse_Nm'])} N·m. {summary_line(out)}")
             s["figures"].append({"file": "fit.png", "caption": f"Before and after the fit of {', '.join(out['with'])}: "
                                  f"RMSE {fmt(mb['rmse_Nm'])} → {fmt(ma['rmse_Nm'])} N·m."})
-        else:
+        elif not effects or v["kind"] == "scale_mismatch":
             s["paragraphs"].append("No fit is shown: the diagnosis names no effect to add or refit.")
     else:
         s["missing"].append("No compare, diagnose or fit: give --data CSV of measured torques.")
