@@ -41,3 +41,24 @@ def torque_magnitude_error(values, allow_zero: bool = True):
     i = int(np.argmax(bad))
     return i, (f"{v[i]:.3g} N*m is outside the torques a rig measures ({lo:g} to {hi:g} N*m"
                + (", or 0" if allow_zero else "") + "): check the unit")
+
+
+_REGISTRY = None
+
+
+def unit_registry():
+    """The shared :mod:`pint` unit registry, made on first use.
+
+    pint is imported here, inside the function, and only by a column header whose unit the fast
+    path of :mod:`bearingtrade.io.columns` does not know (``torque [mN*m]``, ``preload_lbf``): it
+    costs about 0.3 s, which CLI start-up must not pay. ``cache_folder=":auto:"`` keeps pint's parsed
+    definitions between runs (pint's own cache, in the user's cache folder).
+    """
+    global _REGISTRY
+    if _REGISTRY is None:
+        import pint
+        try:
+            _REGISTRY = pint.UnitRegistry(cache_folder=":auto:")
+        except Exception:  # an unwritable cache folder: pint without its cache is only slower
+            _REGISTRY = pint.UnitRegistry()
+    return _REGISTRY

@@ -67,7 +67,8 @@ def row_table(problem: Problem, pred: np.ndarray, k: int = 0, outlier_index=()) 
     flag = np.zeros(problem.n, dtype=bool)
     flag[np.asarray(outlier_index, dtype=int)] = True
     pct = problem.percent(err)
-    return {"line": np.asarray(problem.lines), **problem.row_extras(), "measured_Nm": problem.y,
+    labels = {k: v for k, v in problem.row_labels().items() if k not in problem.columns}
+    return {"line": np.asarray(problem.lines), **labels, **problem.row_extras(), "measured_Nm": problem.y,
             "predicted_Nm": pred, "error_Nm": err,
             "error_pct": pct, "sigma_Nm": np.broadcast_to(problem.noise_sigma(problem.rss(pred), k), (problem.n,)),
             "z": -problem.standardized(pred, k), "outlier": flag,

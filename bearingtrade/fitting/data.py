@@ -28,6 +28,8 @@ class Measurements:
     gravity_capacity_Nm: np.ndarray | None = None
     #: the rig trace these rows come from (:class:`bearingtrade.io.traces.Trace`), or None for a table
     trace: Any = None
+    #: how each header with a unit was read: header, model column, unit, factor (empty: none had a unit)
+    columns_read: list[dict] = field(default_factory=list)
 
     @property
     def n(self) -> int:

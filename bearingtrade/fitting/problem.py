@@ -294,6 +294,10 @@ class Problem:
         """Per-row columns beyond the data's own (none for a table; a trace's bins add some)."""
         return {}
 
+    def row_labels(self) -> dict[str, np.ndarray]:
+        """The data's text (label) columns, one cell per analysed row, as read (a bearing size, a lot)."""
+        return {k: np.asarray(v, dtype=str)[self.rows] for k, v in self.data.labels.items()}
+
     def weighted(self, pred: np.ndarray) -> np.ndarray:
         """``(measured - predicted) / scale``: what least squares minimises."""
         return (self.y - pred) / self.scale
@@ -401,6 +405,7 @@ class Problem:
         return {"joint": self.joint.name, "config": self.joint.label, "identity": self.joint.identity(),
                 "data": str(self.data.path),
                 "n": self.n, "rows_in_file": self.data.n, "measured_column": self.data.measured_column,
+                "columns_read": list(self.data.columns_read),
                 "error_model": self.error_model, "noise": self.floor.to_dict(),
                 "duplicates": [{"line": a, "repeats_line": b} for a, b in self.duplicates],
                 "excluded_lines": list(self.excluded_lines),

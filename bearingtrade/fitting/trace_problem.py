@@ -566,6 +566,15 @@ class TraceProblem(Problem):
         ref = self.reference_Nm if self.reference_Nm > 0 else 1.0
         return 100 * np.asarray(err, dtype=float) / ref
 
+    def row_labels(self) -> dict[str, np.ndarray]:
+        """Each label column per bin: its first sample's cell, or ``first|last`` where the bin spans two."""
+        out = {}
+        for k, v in self.data.labels.items():
+            cells = np.asarray(v, dtype=str)
+            a, b = cells[self.bins.first[self.rows]], cells[self.bins.last[self.rows]]
+            out[k] = np.where(a == b, a, np.char.add(np.char.add(a, "|"), b))
+        return out
+
     def row_extras(self) -> dict[str, np.ndarray]:
         """Per-bin columns a table has not: its last line, its samples and its stroke."""
         return {"last_line": self.last_lines, "samples": self.samples,

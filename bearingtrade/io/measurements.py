@@ -13,8 +13,13 @@ Columns, each with its unit in the name:
   diagnostics (``speed_deg_s``, ``temperature_C``, ``rotation_deg`` ...).
   A column with no numbers at all (run labels) is kept as a label only.
 
-A file with both ``time_s`` and ``angle_deg`` is a **trace** (:mod:`bearingtrade.io.traces`): its
+Any of these may be written with its unit instead (``torque [mN*m]``, ``preload_lbf``,
+``angle [rad]``, ``temperature_degF``): :mod:`bearingtrade.io.columns` reads it as the model column and
+converts it, and a note says what was read as what.
+
+A file with a time and an angle column is a **trace** (:mod:`bearingtrade.io.traces`): its
 torque is signed and the direction, reversals, ``rotation_deg`` and ``speed_deg_s`` are derived.
+A file with time and torque but no angle looks like a trace and is refused naming the missing angle.
 
 Reading is vectorised (:func:`bearingtrade.io.table.read_table`: numpy's C parser on clean files),
 so 10^6 rows take about a second. Comma-, semicolon- and tab-delimited files and decimal commas are
@@ -35,9 +40,10 @@ from ..fitting.data import Measurements
 from ..mechanics.friction import breakaway_torque, breakaway_torque_sigma, gravity_torque_capacity
 from ..spec import INPUTS, breakaway_angle_error, cross_rule_errors
 from ..units import NM_PER_OZIN, torque_magnitude_error
+from .columns import read_units_table
 from .outputs import write_text
-from .table import Table, read_table
-from .traces import is_trace, read_trace
+from .table import Table
+from .traces import is_trace, looks_like_trace_error, read_trace
 
 MEASURED_COLUMNS = ("torque_Nm", "torque_ozin", "breakaway_deg")
 #: Uncertainty columns and their factor to N*m (None: an angle, propagated through Eq. 41).
@@ -51,7 +57,7 @@ MAX_MAGNITUDE = 1e100
 def _numbers(table: Table, name: str) -> np.ndarray:
     """A column that must be numeric; a text column fails at its first row."""
     if name in table.text:
-        raise DataError(f"{table.path}: line {int(table.lines[0])}, column {name!r}: "
+        raise DataError(f"{table.path}: line {int(table.lines[0])}, column {table.label(name)}: "
                         f"{str(table.text[name][0])!r} is not a number")
     return table.numeric[name]
 
@@ -61,10 +67,10 @@ def _first(mask) -> int | None:
     return int(bad[0]) if bad.size else None
 
 
-def _check_breakaway(path, lines, angles) -> None:
+def _check_breakaway(path, lines, angles, column: str = "'breakaway_deg'") -> None:
     i = _first(~((angles > 0) & (angles <= 90)))
     if i is not None:
-        raise DataError(f"{path}: line {int(lines[i])}, column 'breakaway_deg': {breakaway_angle_error(float(angles[i]))}")
+        raise DataError(f"{path}: line {int(lines[i])}, column {column}: {breakaway_angle_error(float(angles[i]))}")
 
 
 def read_measurements(path: str | Path, joint, *, delimiter: str | None = None,
@@ -90,10 +96,13 @@ def read_measurements(path: str | Path, joint, *, delimiter: str | None = None,
         Naming the file, line and column.
     """
     p = Path(path)
-    table = read_table(p, delimiter=delimiter, decimal=decimal, first=list(MEASURED_COLUMNS),
-                       max_magnitude=MAX_MAGNITUDE)
+    table = read_units_table(p, delimiter=delimiter, decimal=decimal, first=list(MEASURED_COLUMNS),
+                             max_magnitude=MAX_MAGNITUDE)
     if is_trace(table.header):
         return _from_trace(p, delimiter, decimal)
+    shape = looks_like_trace_error(table)
+    if shape:
+        raise DataError(shape)
     header, lines, n = table.header, table.lines, table.n
     notes = list(table.notes)
     measured = [c for c in MEASURED_COLUMNS if c in header]
@@ -102,17 +111,18 @@ def read_measurements(path: str | Path, joint, *, delimiter: str | None = None,
         hint = next((f"; column {lower[c.lower()]!r} differs from {c!r} only in case (names are case-sensitive)"
                      for c in MEASURED_COLUMNS if c.lower() in lower), "")
         raise DataError(f"{p}: no measured column; give one of {', '.join(MEASURED_COLUMNS)} "
-                        f"(columns are {', '.join(header)}){hint}")
+                        f"(columns are {', '.join(header)}){hint} (or a torque with its unit, e.g. "
+                        f"'torque [mN*m]' or torque_gfcm)")
     torques = {}
     for name in measured:
         v = _numbers(table, name)
         if name == "breakaway_deg":
-            _check_breakaway(p, lines, v)
+            _check_breakaway(p, lines, v, table.label(name))
         else:
             i = _first(v < 0)
             if i is not None:
-                raise DataError(f"{p}: line {int(lines[i])}, column {name!r}: a negative torque ({v[i]:g}) "
-                                f"is not physical")
+                raise DataError(f"{p}: line {int(lines[i])}, column {table.label(name)}: a negative torque "
+                                f"({v[i]:g}) is not physical")
         torques[name] = v
     overrides: dict[str, np.ndarray] = {}
     conditions: dict[str, np.ndarray] = {}
@@ -124,7 +134,8 @@ def read_measurements(path: str | Path, joint, *, delimiter: str | None = None,
             v = _numbers(table, name)
             i = _first(~INPUTS[name].valid(v))
             if i is not None:
-                raise DataError(f"{p}: line {int(lines[i])}, column {name!r}: {INPUTS[name].message(float(v[i]))}")
+                raise DataError(f"{p}: line {int(lines[i])}, column {table.label(name)}: "
+                                f"{INPUTS[name].message(float(v[i]))}")
             overrides[name] = v
         elif name in table.text:
             labels[name] = table.text[name].tolist()
@@ -155,12 +166,13 @@ def read_measurements(path: str | Path, joint, *, delimiter: str | None = None,
     torque = as_torque(primary)
     bad = torque_magnitude_error(torque)
     if bad is not None:
-        raise DataError(f"{p}: line {int(lines[bad[0]])}, column {primary!r}: {bad[1]}")
+        raise DataError(f"{p}: line {int(lines[bad[0]])}, column {table.label(primary)}: {bad[1]}")
     for other in measured[1:]:
         t2 = as_torque(other)
         i = _first(np.abs(t2 - torque) > AGREEMENT_RTOL * np.maximum(np.abs(torque), 1e-300))
         if i is not None:
-            raise DataError(f"{p}: line {int(lines[i])}: measured columns {primary!r} and {other!r} disagree "
+            raise DataError(f"{p}: line {int(lines[i])}: measured columns {table.label(primary)} and "
+                            f"{table.label(other)} disagree "
                             f"({torque[i]:.4g} vs {t2[i]:.4g} N*m); keep one of them")
     capacity = angle = None
     if "breakaway_deg" in torques:
@@ -175,7 +187,7 @@ def read_measurements(path: str | Path, joint, *, delimiter: str | None = None,
         s = _numbers(table, sigma_column)
         i = _first(~(s > 0))
         if i is not None:
-            raise DataError(f"{p}: line {int(lines[i])}, column {sigma_column!r}: uncertainty must be > 0, "
+            raise DataError(f"{p}: line {int(lines[i])}, column {table.label(sigma_column)}: uncertainty must be > 0, "
                             f"not {s[i]:g}")
         if sigma_column == "breakaway_sigma_deg":
             if angle is None:
@@ -186,10 +198,11 @@ def read_measurements(path: str | Path, joint, *, delimiter: str | None = None,
             sigma = s * SIGMA_COLUMNS[sigma_column]
         bad = torque_magnitude_error(sigma, allow_zero=False)
         if bad is not None:
-            raise DataError(f"{p}: line {int(lines[bad[0]])}, column {sigma_column!r}: the uncertainty {bad[1]}")
+            raise DataError(f"{p}: line {int(lines[bad[0]])}, column {table.label(sigma_column)}: the uncertainty "
+                            f"{bad[1]}")
     return Measurements(path=p, torque_Nm=torque, measured_column=primary, sigma_Nm=sigma, overrides=overrides,
                         conditions=conditions, labels=labels, lines=lines, notes=notes, sigma_column=sigma_column,
-                        angle_deg=angle, gravity_capacity_Nm=capacity)
+                        angle_deg=angle, gravity_capacity_Nm=capacity, columns_read=list(table.columns_read))
 
 
 def _from_trace(p: Path, delimiter: str | None, decimal: str | None) -> Measurements:
@@ -204,7 +217,7 @@ def _from_trace(p: Path, delimiter: str | None, decimal: str | None) -> Measurem
     return Measurements(path=p, torque_Nm=trace.torque_Nm, measured_column=trace.measured_column, sigma_Nm=sigma,
                         overrides=overrides, conditions=conditions,
                         labels={k: v.tolist() for k, v in trace.labels.items()}, lines=trace.lines, notes=notes,
-                        sigma_column=given[0] if given else None, trace=trace)
+                        sigma_column=given[0] if given else None, trace=trace, columns_read=list(trace.columns_read))
 
 
 def read_column(path: str | Path, column: str, *, delimiter: str | None = None,
@@ -225,12 +238,12 @@ def read_column(path: str | Path, column: str, *, delimiter: str | None = None,
     ndarray
         The column [its unit].
     """
-    table = read_table(path, delimiter=delimiter, decimal=decimal, first=[column], max_magnitude=MAX_MAGNITUDE)
+    table = read_units_table(path, delimiter=delimiter, decimal=decimal, first=[column], max_magnitude=MAX_MAGNITUDE)
     if column not in table.header:
         raise DataError(f"{table.path}: no column {column!r}; columns are {', '.join(table.header)}")
     v = _numbers(table, column)
     if column == "breakaway_deg":
-        _check_breakaway(table.path, table.lines, v)
+        _check_breakaway(table.path, table.lines, v, table.label(column))
     return v
 
 

@@ -126,6 +126,15 @@ class Table:
     lines: np.ndarray
     dialect: Dialect
     notes: list[str] = field(default_factory=list)
+    #: model column -> the header as written, for columns read with a unit (:mod:`bearingtrade.io.columns`)
+    source: dict[str, str] = field(default_factory=dict)
+    #: how each header with a unit was read (:meth:`bearingtrade.io.columns.ColumnReading.to_dict`)
+    columns_read: list[dict] = field(default_factory=list)
+
+    def label(self, column: str) -> str:
+        """A column as messages name it: ``'torque [mN*m]' (read as torque_Nm)``, or ``'torque_Nm'``."""
+        h = self.source.get(column)
+        return f"{h!r} (read as {column})" if h is not None and h != column else repr(column)
 
     @property
     def n(self) -> int:
@@ -163,7 +172,7 @@ class Table:
             i = int(bad[0])
             u = f" {unit}" if unit else ""
             rng = f"{'[' if low_inclusive else '('}{low:g}, {high:g}{']' if high_inclusive else ')'}"
-            raise DataError(f"{self.path}: line {int(self.lines[i])}, column {column!r}: {v[i]:g}{u} is outside "
+            raise DataError(f"{self.path}: line {int(self.lines[i])}, column {self.label(column)}: {v[i]:g}{u} is outside "
                             f"the valid range {rng}{u}{'; ' + what if what else ''}")
 
 

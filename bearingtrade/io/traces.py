@@ -5,7 +5,10 @@ How a trace is marked
 By its columns, no option needed: a measurement CSV that has **both** ``time_s`` and
 ``angle_deg`` is a trace (:func:`is_trace`); its measured column is ``torque_Nm`` or
 ``torque_ozin``, *signed*: positive while ``angle_deg`` increases (the friction torque
-the drive applies), negative while it decreases. A file without both columns is a table
+the drive applies), negative while it decreases. Each may carry another unit in its header
+(``time [ms]``, ``angle_rad``, ``torque [mN*m]``: :mod:`bearingtrade.io.columns`). A file with a
+time and a torque but no angle has a trace's shape and is refused naming the missing angle
+(:func:`looks_like_trace_error`), never read as a table. A file with neither shape is a table
 (one independent measurement per row), where a negative torque stays an error
 (:mod:`bearingtrade.measurements`).
 
@@ -34,7 +37,8 @@ import numpy as np
 from ..errors import DataError
 from ..fitting.traces import Kinematics, check_torque, kinematics
 from ..units import NM_PER_OZIN, torque_magnitude_error
-from .table import read_table
+from .columns import QUANTITIES, read_units_table
+from .table import Table
 
 TRACE_COLUMNS = ("time_s", "angle_deg")
 TORQUE_COLUMNS = ("torque_Nm", "torque_ozin")
@@ -58,6 +62,26 @@ def is_trace(columns: Sequence[str]) -> bool:
     return all(c in columns for c in TRACE_COLUMNS)
 
 
+def _accepted(column: str) -> str:
+    q = QUANTITIES[column]
+    return f"{column}, or {q.base} with a unit, e.g. '{q.base} [{q.unit}]' ({q.accepted})"
+
+
+def looks_like_trace_error(table: Table) -> str | None:
+    """The refusal of a file with a trace's shape (a time and a torque) but no angle column, or None.
+
+    Without an angle the reversals, and so the signed torque, cannot be read: as a table the file
+    would fail on its first negative torque, which would name the wrong problem.
+    """
+    torque = next((c for c in TORQUE_COLUMNS if c in table.header), None)
+    if "time_s" not in table.header or torque is None or "angle_deg" in table.header:
+        return None
+    others = [h for h in table.header if h not in ("time_s", torque)]
+    return (f"{table.path}: this looks like a trace (time {table.label('time_s')}, torque {table.label(torque)}), "
+            f"but it has no angle column; accepted: {_accepted('angle_deg')}"
+            + (f" (the other columns are {', '.join(map(repr, others))})" if others else ""))
+
+
 @dataclass
 class Trace:
     """A trace as read: signed torque [N*m] per sample, its kinematics, the other columns.
@@ -74,6 +98,8 @@ class Trace:
     columns: dict[str, np.ndarray] = field(default_factory=dict)
     labels: dict[str, np.ndarray] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    #: how each header with a unit was read (:mod:`bearingtrade.io.columns`)
+    columns_read: list[dict] = field(default_factory=list)
 
     @property
     def n(self) -> int:
@@ -95,14 +121,18 @@ class Trace:
 def _motion_table(p: Path, delimiter: str | None, decimal: str | None, first: list[str], needs: str,
                   list_columns: bool):
     """Read a CSV that must hold numeric ``time_s`` and ``angle_deg`` columns (a trace, an angle history)."""
-    table = read_table(p, delimiter=delimiter, decimal=decimal, first=list(TRACE_COLUMNS) + first)
+    table = read_units_table(p, delimiter=delimiter, decimal=decimal, first=list(TRACE_COLUMNS) + first)
     missing = [c for c in TRACE_COLUMNS if c not in table.header]
     if missing:
+        shape = looks_like_trace_error(table)
+        if shape:
+            raise DataError(shape)
         shown = f"; columns are {', '.join(table.header)}" if list_columns else ""
-        raise DataError(f"{p}: {needs} the columns {', '.join(TRACE_COLUMNS)} (missing {', '.join(missing)}{shown})")
+        raise DataError(f"{p}: {needs} the columns {', '.join(TRACE_COLUMNS)} (missing {', '.join(missing)}{shown}; "
+                        f"accepted: " + "; ".join(_accepted(c) for c in missing) + ")")
     for c in TRACE_COLUMNS:
         if c in table.text:
-            raise DataError(f"{p}: column {c!r} holds no numbers (first cell {str(table.text[c][0])!r})")
+            raise DataError(f"{p}: column {table.label(c)} holds no numbers (first cell {str(table.text[c][0])!r})")
     return table
 
 
@@ -156,14 +186,15 @@ def read_trace(path: str | Path, *, delimiter: str | None = None, decimal: str |
     peak = int(np.argmax(np.abs(torque))) if torque.size else 0
     bad = torque_magnitude_error(torque[peak:peak + 1]) if torque.size else None  # all zeros: check_torque
     if bad is not None:
-        raise DataError(f"{where}line {int(table.lines[peak])}, column {primary!r}: the largest torque of the "
+        raise DataError(f"{where}line {int(table.lines[peak])}, column {table.label(primary)}: the largest torque of the "
                         f"trace, {bad[1]}")
     if len(measured) > 1:
         other = torques[measured[1]]
         bad = np.flatnonzero(np.abs(other - torque) > AGREEMENT_RTOL * np.maximum(np.abs(torque), 1e-300))
         if bad.size:
             i = int(bad[0])
-            raise DataError(f"{where}line {int(table.lines[i])}: torque_Nm and torque_ozin disagree "
+            raise DataError(f"{where}line {int(table.lines[i])}: {table.label(measured[0])} and "
+                            f"{table.label(measured[1])} disagree "
                             f"({torque[i]:.4g} vs {other[i]:.4g} N*m); keep one of them")
     kin = kinematics(table.numeric["time_s"], table.numeric["angle_deg"], threshold_deg=threshold_deg,
                      smooth_samples=smooth_samples, speed_window_s=speed_window_s, gap_factor=gap_factor,
@@ -171,7 +202,7 @@ def read_trace(path: str | Path, *, delimiter: str | None = None, decimal: str |
     notes = list(table.notes) + list(kin.flags) + check_torque(kin, torque, where)
     rest = {k: v for k, v in table.numeric.items() if k not in TRACE_COLUMNS + TORQUE_COLUMNS}
     return Trace(path=p, torque_Nm=torque, measured_column=primary, kinematics=kin, lines=table.lines,
-                 columns=rest, labels=dict(table.text), notes=notes)
+                 columns=rest, labels=dict(table.text), notes=notes, columns_read=list(table.columns_read))
 
 
 @dataclass

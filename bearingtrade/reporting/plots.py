@@ -188,7 +188,9 @@ def draw_map(fig, ax, report: dict[str, Any]) -> None:
 
 
 def _varying(columns: dict) -> list[str]:
-    return [c for c, v in columns.items() if np.unique(np.asarray(v, dtype=float)).size > 1]
+    """The numeric columns that vary (label columns, text, are not plotted against)."""
+    return [c for c, v in columns.items()
+            if np.asarray(v).dtype.kind in "biuf" and np.unique(np.asarray(v, dtype=float)).size > 1]
 
 
 def plot_compare(report: dict[str, Any], path) -> Path:

@@ -440,7 +440,8 @@ def map_csv_blocks(report: dict[str, Any]):
 def rows_csv(rows: dict[str, Any]) -> tuple[list[str], list[list]]:
     """Header and rows of a per-row CSV (compare, diagnose, fit): one column per key of ``rows``.
 
-    Booleans become 0/1, integers stay integers, non-finite numbers become blank cells.
+    Booleans become 0/1, integers stay integers, text (the data's label columns) stays text,
+    non-finite numbers become blank cells.
     """
     names = list(rows)
     cols = [np.asarray(rows[k]) for k in names]
@@ -453,6 +454,8 @@ def rows_csv(rows: dict[str, Any]) -> tuple[list[str], list[list]]:
                 row.append(int(v))
             elif isinstance(v, (np.integer, int)):
                 row.append(int(v))
+            elif isinstance(v, (str, np.str_)):
+                row.append(str(v))
             else:
                 row.append(float(v))
         out.append(row)

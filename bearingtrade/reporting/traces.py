@@ -90,8 +90,22 @@ def _model_text(joint, model: TraceEvaluation) -> dict[str, Any]:
     return out
 
 
-def _stroke_rows(kin: Kinematics, ms: LoopStats, md: LoopStats | None) -> list[dict[str, Any]]:
+def _stroke_labels(kin: Kinematics, labels: dict[str, np.ndarray]) -> dict[str, list[str]]:
+    """Each label column per stroke: its first sample's cell, or ``first|last`` where the stroke spans two."""
+    starts = np.asarray(kin.stroke_start, dtype=np.int64)
+    ends = np.append(starts[1:], kin.n - 1)
+    out = {}
+    for k, v in labels.items():
+        cells = np.asarray(v, dtype=str)
+        a, b = cells[starts], cells[ends]
+        out[k] = [x if x == y else f"{x}|{y}" for x, y in zip(a.tolist(), b.tolist())]
+    return out
+
+
+def _stroke_rows(kin: Kinematics, ms: LoopStats, md: LoopStats | None,
+                 labels: dict[str, np.ndarray] | None = None) -> list[dict[str, Any]]:
     s, c = ms.strokes, ms.cycles
+    per_stroke = _stroke_labels(kin, labels or {})
     first = {int(k): j for j, k in enumerate(c["first_stroke"])}
     rows = []
     for i in range(kin.n_strokes):
@@ -108,7 +122,8 @@ def _stroke_rows(kin: Kinematics, ms: LoopStats, md: LoopStats | None) -> list[d
         row["model_loop_width_Nm"] = (_num(md.cycles["loop_width_Nm"][j]) if md is not None and j is not None
                                       else None)
         row["model_energy_J"] = _num(md.cycles["energy_J"][j]) if md is not None and j is not None else None
-        rows.append({k: row[k] for k in STROKE_COLUMNS})
+        rows.append({**{k: row[k] for k in STROKE_COLUMNS},
+                     **{k: v[i] for k, v in per_stroke.items() if k not in STROKE_COLUMNS}})
     return rows
 
 
@@ -328,7 +343,7 @@ def loop_report(joint, trace, *, steady_fraction: float = 0.5, relative_bin: flo
                         "the record is unknown)")
     agree = agreement(ms, md, kin.encoder_step_deg + kin.noise_deg)
     report = {
-        "joint": joint.name, "config": joint.label, "identity": identity(joint), "data": str(trace.path),
+        "joint": joint.name, "config": joint.label, "identity": identity(joint), "data": str(trace.path), "columns_read": list(trace.columns_read),
         "samples": trace.n, "duration_s": float(kin.time_s[-1] - kin.time_s[0]), "measured_column": trace.measured_column,
         "reversals": int(kin.reversals.size), "strokes_n": kin.n_strokes, "cycles_n": int(ms.cycles["first_stroke"].size),
         "kinematics": {"reversal_threshold_deg": kin.threshold_deg, "angle_noise_deg": kin.noise_deg,
@@ -344,7 +359,7 @@ def loop_report(joint, trace, *, steady_fraction: float = 0.5, relative_bin: flo
         "agreement": agree, "dahl_fit": dahl,
         "table": _table(ms, md, relative_bin), "table_bins": f"log bins {100 * relative_bin:g} % wide in amplitude "
                                                              f"and speed; means over the cycles of each bin",
-        "cycles": _cycle_rows(ms, md), "strokes": _stroke_rows(kin, ms, md),
+        "cycles": _cycle_rows(ms, md), "strokes": _stroke_rows(kin, ms, md, trace.labels),
         "definitions": {
             "steady torque": f"median torque over the part of a stroke past {100 * steady_fraction:g} % of its travel",
             "loop width": "steady torque of a cycle's positive stroke minus that of its negative stroke",
@@ -358,8 +373,11 @@ def loop_report(joint, trace, *, steady_fraction: float = 0.5, relative_bin: flo
 
 def loop_csv(report: dict[str, Any]) -> tuple[list[str], list[list]]:
     """Header and rows of the ``loop`` CSV: one row per stroke, the cycle's figures on its first stroke."""
-    rows = [[r[k] for k in STROKE_COLUMNS] for r in report["strokes"]]
-    return list(STROKE_COLUMNS), [[("" if v is None else int(v) if isinstance(v, bool) else v) for v in row]
+    strokes = report["strokes"]
+    labels = [k for k in (strokes[0] if strokes else {}) if k not in STROKE_COLUMNS]  # the data's label columns
+    header = list(STROKE_COLUMNS[:1]) + labels + list(STROKE_COLUMNS[1:])
+    rows = [[r[k] for k in header] for r in strokes]
+    return header, [[("" if v is None else int(v) if isinstance(v, bool) else v) for v in row]
                                   for row in rows]
 
 
