@@ -245,6 +245,92 @@ def cross_rule_message(values: Mapping[str, Any], where: str = "") -> str:
             f"contact, and the total conformity B = (r_gi + r_go)/(2 r_b) - 1 must be > 0)")
 
 
+def pitch_radius(values: Mapping[str, Any]) -> np.ndarray:
+    """Radius of the ball-centre (pitch) circle ``R_p = R_i + r_b cos(beta)`` [m] (the free contact angle).
+
+    The inner contact lies ``r_b`` from the ball centre along the contact line, at ``beta`` to the
+    radial plane (the same ``rho`` as :func:`bearingtrade.mechanics.bearing.pair_stiffness`).
+    """
+    rb = np.asarray(values["ball_radius_m"], dtype=float)
+    return np.asarray(values["inner_race_radius_m"], dtype=float) + rb * np.cos(
+        np.deg2rad(np.asarray(values["contact_angle_deg"], dtype=float)))
+
+
+def max_balls(values: Mapping[str, Any]) -> np.ndarray:
+    """Most balls of radius ``r_b`` that fit, touching, around the pitch circle: ``floor(pi / asin(r_b/R_p))``.
+
+    Each ball takes the angle ``2 asin(r_b/R_p)`` of the circle (the chord between neighbouring centres
+    is at least ``2 r_b``), so ``Z`` balls need ``Z * 2 asin(r_b/R_p) <= 2 pi``. A real bearing keeps a
+    cage bar between the balls and fills well under this; a full-complement bearing comes close to it.
+    """
+    rb = np.asarray(values["ball_radius_m"], dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = rb / pitch_radius(values)
+        return np.where(ratio < 1, np.floor(np.pi / np.arcsin(np.clip(ratio, 1e-300, 1.0)) * (1 + 1e-12)), 0.0)
+
+
+def ball_fit_errors(values: Mapping[str, Any]) -> np.ndarray:
+    """Elementwise: True where the balls do not fit around the pitch circle (``Z > max_balls``)."""
+    with np.errstate(invalid="ignore"):
+        return ~(np.asarray(values["balls_per_bearing"], dtype=float) <= max_balls(values))
+
+
+def ball_fit_message(values: Mapping[str, Any], where: str = "") -> str:
+    """Why the balls cannot be built into the bearing: the count, the limit and the geometry behind it."""
+    def first(key):
+        return float(np.asarray(values[key], dtype=float).reshape(-1)[0])
+    z, rb = first("balls_per_bearing"), first("ball_radius_m")
+    rp = float(np.asarray(pitch_radius(values)).reshape(-1)[0])
+    zmax = int(np.asarray(max_balls(values)).reshape(-1)[0])
+    return (f"{where}[bearing] balls_per_bearing = {z:g} balls of radius {rb:g} m do not fit around the pitch circle "
+            f"of radius {rp:.4g} m (R_p = inner_race_radius_m + ball_radius_m*cos(contact_angle)): Z balls need "
+            f"Z * 2*asin(r_b/R_p) <= 2*pi, so at most {zmax} fit, touching")
+
+
+#: Lengths that a unit slip (millimetres given as metres) would put far above any precision bearing's.
+LENGTH_KEYS = ("ball_radius_m", "groove_radius_m", "groove_radius_inner_m", "groove_radius_outer_m",
+               "inner_race_radius_m", "bearing_spacing_m", "cg_radius_m")
+
+
+def unit_slip_lengths(values: Mapping[str, Any], where: str = "") -> str | None:
+    """"check the unit" for each length above its plausible range (mm given as m), or None.
+
+    Said *before* any derived-geometry error (a groove smaller than the ball, balls that do not
+    fit), which a length 1000 times too large would otherwise cause and which would name the wrong
+    problem.
+    """
+    bad = []
+    for key in LENGTH_KEYS:
+        spec = INPUTS[key]
+        if not given(values, key) or spec.plausible is None:
+            continue
+        v = float(np.max(np.asarray(values[key], dtype=float)))
+        if v > spec.plausible[1]:
+            bad.append(f"[{spec.section}] {key} = {v:g} m is above the {spec.plausible[1]:g} m of any precision "
+                       f"bearing: check the unit ({v:g} mm would be {v * 1e-3:g} m)")
+    return where + "; ".join(bad) if bad else None
+
+
+def geometry_error(values: Mapping[str, Any], where: str = "") -> str | None:
+    """Why a geometry cannot be built, or None: "check the unit" first, then grooves, then the ball count.
+
+    Parameters
+    ----------
+    values : mapping
+        Scalar inputs (a joint's).
+    where : str
+        Message prefix (the file).
+    """
+    grooves = bool(np.any(cross_rule_errors(values)))
+    balls = bool(np.any(ball_fit_errors(values)))
+    if not (grooves or balls):
+        return None
+    slip = unit_slip_lengths(values, where)
+    if slip:
+        return slip + "; as given, " + (cross_rule_message(values) if grooves else ball_fit_message(values))
+    return cross_rule_message(values, where) if grooves else ball_fit_message(values, where)
+
+
 def validate(values: Mapping[str, Any]) -> np.ndarray | None:
     """Check every input against its spec, as pvlib does.
 

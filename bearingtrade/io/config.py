@@ -36,7 +36,7 @@ from ..files import decode_text, read_input
 from ..model import CONTACT_ANGLE_READINGS, HERTZ_MODELS, KINEMATICS, DeclaredNoise, Joint
 from ..model.design import ARRANGEMENTS, LIMIT_KEYS, Limits, check_grade, check_limits
 from ..units import NM_PER_OZIN, torque_magnitude_error
-from ..spec import INPUT_SECTIONS, INPUTS, TABLE1, TABLE1_NAME, cross_rule_errors, cross_rule_message
+from ..spec import INPUT_SECTIONS, INPUTS, TABLE1, TABLE1_NAME, geometry_error
 from . import study_config
 
 SECTIONS = ("joint", "bearing", "material", "friction", "load", "model", "conditions", "uncertainty",
@@ -191,8 +191,9 @@ def joint_from_dict(raw: dict[str, Any], path: Path | None = None, extra_plugins
                 inputs[key] = check_input(key, value, where)
             defaulted.discard(key)
     name = text["name"]
-    if cross_rule_errors(inputs):
-        raise ConfigError(cross_rule_message(inputs, where))
+    geometry = geometry_error(inputs, where)  # "check the unit", grooves, balls around the pitch circle
+    if geometry:
+        raise ConfigError(geometry)
 
     options = {"kinematics": "cage", "hertz": "circular", "contact_angle": "nominal"}
     for key, value in raw.get("model", {}).items():

@@ -38,7 +38,8 @@ import numpy as np
 from ..errors import DataError
 from ..fitting.data import Measurements
 from ..mechanics.friction import breakaway_torque, breakaway_torque_sigma, gravity_torque_capacity
-from ..spec import INPUTS, breakaway_angle_error, cross_rule_errors
+from ..spec import (INPUTS, ball_fit_errors, ball_fit_message, breakaway_angle_error, cross_rule_errors,
+                    unit_slip_lengths)
 from ..units import NM_PER_OZIN, torque_magnitude_error
 from .columns import read_units_table
 from .outputs import write_text
@@ -150,7 +151,18 @@ def read_measurements(path: str | Path, joint, *, delimiter: str | None = None,
                                                                                           "ball_radius_m")}
         i = _first(cross_rule_errors(geometry))
         if i is not None:
-            raise DataError(f"{p}: line {int(lines[i])}: groove_radius_m must exceed ball_radius_m")
+            slip = unit_slip_lengths({k: v[i] for k, v in geometry.items()})
+            raise DataError(f"{p}: line {int(lines[i])}: " + (f"{slip}; as given, " if slip else "")
+                            + "groove_radius_m must exceed ball_radius_m")
+    fit_keys = ("balls_per_bearing", "ball_radius_m", "inner_race_radius_m", "contact_angle_deg")
+    if any(k in overrides for k in fit_keys):
+        geometry = {k: np.broadcast_to(overrides.get(k, joint.inputs[k]), (n,)) for k in fit_keys}
+        i = _first(ball_fit_errors(geometry))
+        if i is not None:
+            row = {k: v[i] for k, v in geometry.items()}
+            slip = unit_slip_lengths(row)
+            raise DataError(f"{p}: line {int(lines[i])}: " + (f"{slip}; as given, " if slip else "")
+                            + ball_fit_message(row).replace("[bearing] ", ""))
 
     mass = overrides.get("moving_mass_kg", joint.inputs["moving_mass_kg"])
     arm = overrides.get("cg_radius_m", joint.inputs["cg_radius_m"])
