@@ -229,6 +229,9 @@ def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: P
     say(con, f"cross-validation: {r['cross_validation']['method']} over {r['cross_validation']['groups']}", "dim")
     for s in r["skipped"]:
         say(con, f"not a candidate: {s['effect']} ({s['reason']})", "dim")
+    for c in r["candidates"]:
+        for note in c.get("plausibility", []):
+            say(con, f"plausibility ({c['effect']}): {note['message']}", "yellow")
     _print_structure(con, r["structure"], "Residual structure without a new effect")
     _print_outliers(con, r["outliers"])
     v = r["verdict"]
@@ -294,6 +297,8 @@ def fit(config: ConfigReq, data: DataArg,
           Column("unit", numeric=False)], rows)
     if out["stderr_note"]:
         say(con, f"note: {out['stderr_note']}", "yellow")
+    for note in out["plausibility"]:
+        say(con, f"plausibility: {note['message']}", "yellow")
     if out["correlations"]:
         show(con, "Parameter correlations", [Column("parameters", numeric=False, key=True), Column("correlation")],
              [[k, f"{v:+.3f}"] for k, v in out["correlations"].items()])

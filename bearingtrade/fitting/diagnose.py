@@ -29,6 +29,7 @@ import numpy as np
 from ..effects import CONDITIONS, Effect
 from ..errors import FitError
 from ..model import evaluate
+from ..model.plausible import plausibility_notes
 from ..spec import unit_of
 from . import noise as noise_mod
 from .compare import SETTLE_NOISE, row_table, structure
@@ -321,6 +322,7 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
             "fitness": r.fitness.to_dict(), "unidentifiable": r.unidentifiable,
             "cv_rmse_Nm": cv, "predicts_held_out": None if cv is None or cv_null is None else bool(cv < cv_null),
             "refitted": {s.name: r.params().get(s.name, {}) for s in refit_existing},
+            "plausibility": plausibility_notes({eff.name: own}, problem.joint.inputs, problem.joint.lubrication),
         })
 
     s_null = structure(problem, null.predicted, null.k)

@@ -19,6 +19,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..errors import FitError
+from ..model.plausible import plausibility_notes
 from .compare import row_table, structure
 from .diagnose import column_unit, listed_outliers, robust_f_scale, robust_outliers
 from .fit import FitResult, fit, free_input_candidates
@@ -141,6 +142,7 @@ def fit_workflow(problem: Problem, with_: Sequence[str] = (), free: Sequence[str
         "x_column": xcol, "x_unit": column_unit(xcol) if xcol else "",
         "rows": row_table(problem, res.predicted, res.k, outl["index"]), "predicted_before_Nm": before,
         "sigma_label": problem.sigma_label, "notes": problem.data.notes + problem.notes,
+        "plausibility": plausibility_notes(params, joint.inputs, joint.lubrication),
     }
     report["rows"]["predicted_before_Nm"] = before
     return FitOutcome(report, new_joint, res, problem)

@@ -35,6 +35,7 @@ from ..errors import ConfigError, InputError, config_number, did_you_mean
 from ..files import decode_text, read_input
 from ..model import CONTACT_ANGLE_READINGS, HERTZ_MODELS, KINEMATICS, DeclaredNoise, Joint
 from ..model.design import ARRANGEMENTS, LIMIT_KEYS, Limits, check_grade, check_limits
+from ..model.plausible import REGIMES
 from ..units import NM_PER_OZIN, torque_magnitude_error
 from ..spec import INPUT_SECTIONS, INPUTS, TABLE1, TABLE1_NAME, geometry_error
 from . import study_config
@@ -47,7 +48,8 @@ FIT_KEYS = {"data": str, "date": str, "error_model": str, "noise": str, "rows": 
             "values": list, "stderr": list, "covariance": list, "bic": float, "fitness": str}
 MODEL_OPTIONS = {"kinematics": KINEMATICS, "hertz": HERTZ_MODELS, "contact_angle": CONTACT_ANGLE_READINGS}
 #: Non-numeric keys of the input sections: (section, key) -> Joint field.
-TEXT_KEYS = {("joint", "name"): "name", ("bearing", "arrangement"): "arrangement", ("material", "grade"): "grade"}
+TEXT_KEYS = {("joint", "name"): "name", ("bearing", "arrangement"): "arrangement", ("material", "grade"): "grade",
+             ("friction", "lubrication"): "lubrication"}
 #: ``[measurement]`` keys: name -> (meaning, DeclaredNoise field, factor to SI).
 MEASUREMENT_KEYS = {
     "torque_sigma_Nm": ("absolute torque uncertainty, 1 sd [N*m]", "absolute_Nm", 1.0),
@@ -142,6 +144,11 @@ def _text_option(where: str, section: str, key: str, value: Any) -> str:
             return check_grade(value)
         except InputError as exc:
             raise ConfigError(f"{where}{exc}") from None
+    if key == "lubrication":  # judges a fitted friction coefficient (bearingtrade.model.plausible)
+        v = value.strip().lower()
+        if v not in REGIMES:
+            raise ConfigError(f"{loc} = {value!r}: choose one of {', '.join(map(repr, REGIMES))}")
+        return v
     return value
 
 
@@ -175,7 +182,7 @@ def joint_from_dict(raw: dict[str, Any], path: Path | None = None, extra_plugins
 
     inputs = dict(TABLE1)
     defaulted = set(TABLE1) | {"name"}
-    text = {"name": TABLE1_NAME, "arrangement": "DB", "grade": None}
+    text = {"name": TABLE1_NAME, "arrangement": "DB", "grade": None, "lubrication": None}
     section_keys = {s: {k for k, spec in INPUTS.items() if spec.section == s} for s in INPUT_SECTIONS}
     for section, key in TEXT_KEYS:
         section_keys[section].add(key)
@@ -243,7 +250,7 @@ def joint_from_dict(raw: dict[str, Any], path: Path | None = None, extra_plugins
     return Joint(name=name, inputs=inputs, **options, effects=effects, conditions=conditions,
                  uncertainty=uncertainty, measurement=measurement, plugin_files=plugin_files, registry=registry, path=path,
                  defaulted=defaulted, fit_record=fit_record, drive=drive, arrangement=text["arrangement"],
-                 grade=text["grade"], limits=limits)
+                 grade=text["grade"], limits=limits, lubrication=text["lubrication"])
 
 
 def parse_fit_record(table: Mapping[str, Any], where: str = "", base: Path | None = None) -> dict[str, Any]:
@@ -428,6 +435,8 @@ def joint_to_toml(joint: Joint, out_path: str | Path | None = None) -> dict[str,
         doc["bearing"]["arrangement"] = joint.arrangement
     if joint.grade is not None:
         doc["material"]["grade"] = joint.grade
+    if joint.lubrication is not None:
+        doc["friction"]["lubrication"] = joint.lubrication
     doc["model"] = dict(joint.model_options)
     unc, ranged = study_config.uncertainty_to_toml(joint.uncertainty, joint.fit_record)
     if joint.limits is not None and not joint.limits.empty:

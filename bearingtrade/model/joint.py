@@ -103,6 +103,8 @@ class Joint:
     grade: str | None = None
     #: ``[limits]``: the design limits (:class:`bearingtrade.model.design.Limits`), or None
     limits: Any = None
+    #: ``[friction] lubrication``: "dry", "solid", "oil" or "grease" (judges a fitted friction coefficient), or None
+    lubrication: str | None = None
 
     def __post_init__(self):
         for name in ("inputs", "conditions", "uncertainty", "registry"):
