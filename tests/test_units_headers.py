@@ -330,3 +330,18 @@ def test_a_measurement_row_with_too_many_balls_is_refused(tmp_path):
     p = _write(tmp_path / "d.csv", ["balls_per_bearing", "torque_Nm"], [np.array([24.0, 60.0]), np.array([1e-3, 2e-3])])
     with pytest.raises(DataError, match="line 3: balls_per_bearing = 60 balls .* at most 38 fit"):
         read_measurements(p, JOINT)
+
+
+def test_the_shipped_catalogue_example_reads_with_its_units_and_labels(tmp_path):
+    # examples/catalogue_units.csv (made by examples/make_catalogue_units.py): lbf, degF, gf*cm, two labels
+    p = ROOT / "examples" / "catalogue_units.csv"
+    d = read_measurements(p, JOINT)
+    assert {r["header"]: r["column"] for r in d.columns_read} == {
+        "preload [lbf]": "axial_preload_N", "temperature [degF]": "temperature_C", "torque [gf*cm]": "torque_Nm"}
+    assert d.overrides["axial_preload_N"][0] == pytest.approx(10 * LBF_N, rel=1e-12)
+    assert d.conditions["temperature_C"][0] == pytest.approx((69 - 32) / 1.8, rel=1e-12)
+    assert d.torque_Nm[0] == pytest.approx(12.4 * GFCM_NM, rel=1e-12)
+    assert set(d.labels) == {"size", "lot"}
+    out = tmp_path / "c.csv"
+    assert CliRunner().invoke(app, ["compare", HINGE, str(p), "--csv", str(out)]).exit_code == 0
+    assert _csv_rows(out)[0][:3] == ["line", "size", "lot"]

@@ -28,7 +28,9 @@ SigmaOpt = Annotated[Optional[str], typer.Option("--sigma", help="Declared measu
 RobustOpt = Annotated[bool, typer.Option("--robust", help="Find outlier rows with a robust fit first, then rank "
                                          "and test on the inliers.")]
 DataArg = Annotated[Path, typer.Argument(help="Measurement CSV (torque_Nm, torque_ozin or breakaway_deg, plus "
-                                         "input and condition columns).", show_default=False)]
+                                         "input and condition columns; a header may carry its unit instead, e.g. "
+                                         "'torque [mN*m]', preload_lbf: see docs/measurement-files.md).",
+                                         show_default=False)]
 ConfigReq = Annotated[Path, typer.Argument(help="Joint TOML file.", show_default=False)]
 RowsCsvOpt = Annotated[Optional[Path], typer.Option("--csv", help="Write the per-row predictions and residuals "
                                                     "(error = predicted - measured) as CSV to this file ('-' for "
