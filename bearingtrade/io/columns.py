@@ -399,8 +399,10 @@ def with_units(table: Table) -> Table:
         linear = linear_drive_error(table.header, where)
         if linear:
             raise DataError(linear)
+    kept = [f"column {h!r} is taken as a test condition ({u!r} is not a unit of {_stem(h)[:-len(u) - 1] or h})"
+            for h, u in r.not_units.items()]
     if not r.names:
-        return table
+        return replace(table, notes=list(table.notes) + kept) if kept else table
     by_header = {x.header: x for x in r.readings}
     numeric = {r.names.get(h, h): (convert(by_header[h], v) if h in by_header else v) for h, v in table.numeric.items()}
     text = {r.names.get(h, h): v for h, v in table.text.items()}
@@ -408,7 +410,7 @@ def with_units(table: Table) -> Table:
     note = r.note()
     return replace(table, header=names, numeric=numeric, text=text, source=source,
                    columns_read=[x.to_dict() for x in r.readings],
-                   notes=list(table.notes) + ([note] if note else []))
+                   notes=list(table.notes) + ([note] if note else []) + kept)
 
 
 def read_units_table(path, **kw) -> Table:

@@ -41,7 +41,7 @@ from ..mechanics.friction import breakaway_torque, breakaway_torque_sigma, gravi
 from ..spec import (INPUTS, ball_fit_errors, ball_fit_message, breakaway_angle_error, cross_rule_errors,
                     unit_slip_lengths)
 from ..units import NM_PER_OZIN, torque_magnitude_error
-from .columns import read_units_table
+from .columns import read_headers, read_units_table
 from .outputs import write_text
 from .table import Table
 from .traces import is_trace, looks_like_trace_error, read_trace
@@ -111,6 +111,9 @@ def read_measurements(path: str | Path, joint, *, delimiter: str | None = None,
         lower = {h.lower(): h for h in header}
         hint = next((f"; column {lower[c.lower()]!r} differs from {c!r} only in case (names are case-sensitive)"
                      for c in MEASURED_COLUMNS if c.lower() in lower), "")
+        misread = [h for h, u in read_headers(header).not_units.items() if h.startswith(("torque_", "breakaway_"))]
+        if misread and not hint:
+            hint = f"; {misread[0]!r} looks like a measured column, but its suffix is not a unit"
         raise DataError(f"{p}: no measured column; give one of {', '.join(MEASURED_COLUMNS)} "
                         f"(columns are {', '.join(header)}){hint} (or a torque with its unit, e.g. "
                         f"'torque [mN*m]' or torque_gfcm)")

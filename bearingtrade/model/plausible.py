@@ -40,9 +40,18 @@ class Range:
     kind: str = "value"
 
     def contains(self, value: float) -> bool:
+        """Whether ``value`` lies in the range (bounds included).
+
+        Parameters
+        ----------
+        value : float
+            The fitted value [the range's unit], or for a relative range its fraction of the configured
+            value minus 1 [-].
+        """
         return self.low <= value <= self.high
 
     def text(self) -> str:
+        """The range in words, e.g. ``0.005 to 0.2`` or ``-50% to +50% of the configured value``."""
         u = f" {self.unit}" if self.unit not in ("", "-") else ""
         if self.kind == "relative":
             return f"{self.low:+.0%} to {self.high:+.0%} of the configured value"
@@ -96,8 +105,8 @@ def plausibility_notes(params: Mapping[str, Mapping[str, float]], nominal: Mappi
     Parameters
     ----------
     params : mapping
-        Fitted values as ``fit`` reports them: ``{effect: {param: value}}``, and a fitted input as
-        ``{input: {input: value}}``.
+        Fitted values as ``fit`` reports them [each in its parameter's unit]: ``{effect: {param: value}}``,
+        and a fitted input as ``{input: {input: value}}``.
     nominal : mapping, optional
         The configured inputs (for ranges relative to them, e.g. a fitted preload).
     lubrication : {None, 'dry', 'solid', 'oil', 'grease'}
