@@ -208,6 +208,17 @@ def test_a_trace_without_an_angle_is_named_not_read_as_a_table(tmp_path, angle):
         assert repr(angle) in msg
 
 
+def test_a_table_with_a_time_column_and_unsigned_torques_stays_a_table(tmp_path):
+    # a drift table (time of each independent reading) is no trace: read as a table, and said
+    p = _write(tmp_path / "d.csv", ["time [min]", "axial_preload_N", "torque_Nm"],
+               [np.array([0.0, 10, 20]), np.array([50.0, 110, 200]), np.array([1e-3, 2e-3, 3e-3])])
+    d = read_measurements(p, JOINT)
+    assert d.trace is None and d.conditions["time_s"].tolist() == [0.0, 600.0, 1200.0]
+    assert any("read as a table of independent rows" in n for n in d.notes)
+    with pytest.raises(DataError, match="this looks like a trace .* no angle column"):
+        read_trace(p)  # loop and simulate need the angle
+
+
 @pytest.mark.parametrize("header", [["time_s", "position_mm", "force_N"], ["position [mm]", "force [N]"],
                                     ["displacement_m", "friction_force_N", "time_s"]])
 def test_a_linear_drive_is_refused_with_the_lead_screw_conversion(tmp_path, header):

@@ -101,11 +101,15 @@ def read_measurements(path: str | Path, joint, *, delimiter: str | None = None,
                              max_magnitude=MAX_MAGNITUDE)
     if is_trace(table.header):
         return _from_trace(p, delimiter, decimal)
-    shape = looks_like_trace_error(table)
-    if shape:
-        raise DataError(shape)
     header, lines, n = table.header, table.lines, table.n
     notes = list(table.notes)
+    shape = looks_like_trace_error(table)
+    if shape:  # a time and a torque, no angle: a trace missing its angle, or a table with a time condition
+        signed = any(np.any(table.numeric[c] < 0) for c in ("torque_Nm", "torque_ozin") if c in table.numeric)
+        if signed:  # a signed torque is a trace's: say what it lacks, never "a negative torque is not physical"
+            raise DataError(shape)
+        notes.append("read as a table of independent rows (time_s is a test condition): it has a time and a "
+                     "torque but no angle column; for a rig trace add angle_deg (or e.g. 'angle [rad]')")
     measured = [c for c in MEASURED_COLUMNS if c in header]
     if not measured:
         lower = {h.lower(): h for h in header}
