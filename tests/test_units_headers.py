@@ -59,6 +59,9 @@ FORMS = [
     ("Torque (g*cm)", "torque_Nm", lambda v: v / GFCM_NM),   # a catalogue's g*cm means gf*cm
     ("torque [oz-in]", "torque_Nm", lambda v: v / OZIN_NM),
     ("torque [N*m]", "torque_Nm", lambda v: v),
+    ("torque_lbfin", "torque_Nm", lambda v: v / (LBF_N * 0.0254)),   # not lb * femto-inch
+    ("torque [kgf*cm]", "torque_Nm", lambda v: v / (9.80665 * 0.01)),
+    ("Torque (uN·m)", "torque_Nm", lambda v: v * 1e6),
     ("preload [lbf]", "axial_preload_N", lambda v: v / LBF_N),
     ("preload_lbf", "axial_preload_N", lambda v: v / LBF_N),
     ("axial preload (kN)", "axial_preload_N", lambda v: v / 1e3),

@@ -226,6 +226,8 @@ def _match(ureg, q: Quantity, text: str):
         found.append((one, unit, note))
     if not found:
         return None, _dimension_words(ureg, cands[0])
+    # a force unit where one is written (lbf*in) beats a mass read as its weight (lb * femto-inch)
+    found = [f for f in found if not f[2]] or found
     factors = {round(float(one.to(q.unit).magnitude), 12) if not _offset(q) else 0.0 for one, _, _ in found}
     if len(factors) > 1:
         return None, "ambiguous"
