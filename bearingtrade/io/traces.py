@@ -243,5 +243,6 @@ def read_angle_history(path: str | Path, *, delimiter: str | None = None, decima
     notes = list(table.notes)
     ignored = [c for c in table.header if c not in TRACE_COLUMNS]
     if ignored:
-        notes.append(f"columns {', '.join(ignored)} are ignored: simulate takes the angle history only")
+        notes.append(f"columns {', '.join(table.source.get(c, c) for c in ignored)} are ignored: simulate takes "
+                     f"the angle history only")
     return AngleHistory(p, table.numeric["time_s"], table.numeric["angle_deg"], table.lines, notes)
