@@ -28,7 +28,9 @@ SigmaOpt = Annotated[Optional[str], typer.Option("--sigma", help="Declared measu
 RobustOpt = Annotated[bool, typer.Option("--robust", help="Find outlier rows with a robust fit first, then rank "
                                          "and test on the inliers.")]
 DataArg = Annotated[Path, typer.Argument(help="Measurement CSV (torque_Nm, torque_ozin or breakaway_deg, plus "
-                                         "input and condition columns).", show_default=False)]
+                                         "input and condition columns; a header may carry its unit instead, e.g. "
+                                         "'torque [mN*m]', preload_lbf: see docs/measurement-files.md).",
+                                         show_default=False)]
 ConfigReq = Annotated[Path, typer.Argument(help="Joint TOML file.", show_default=False)]
 RowsCsvOpt = Annotated[Optional[Path], typer.Option("--csv", help="Write the per-row predictions and residuals "
                                                     "(error = predicted - measured) as CSV to this file ('-' for "
@@ -242,6 +244,9 @@ def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: P
     say(con, f"cross-validation: {r['cross_validation']['method']} over {r['cross_validation']['groups']}", "dim")
     for s in r["skipped"]:
         say(con, f"not a candidate: {s['effect']} ({s['reason']})", "dim")
+    for c in r["candidates"]:
+        for note in c.get("plausibility", []):
+            say(con, f"plausibility ({c['effect']}): {note['message']}", "yellow")
     _print_structure(con, r["structure"], "Residual structure without a new effect")
     _print_outliers(con, r["outliers"])
     _print_proposals(con, r["proposals"])
@@ -350,6 +355,8 @@ def fit(config: ConfigReq, data: DataArg,
           Column("unit", numeric=False)], rows)
     if out["stderr_note"]:
         say(con, f"note: {out['stderr_note']}", "yellow")
+    for note in out["plausibility"]:
+        say(con, f"plausibility: {note['message']}", "yellow")
     if out["correlations"]:
         show(con, "Parameter correlations", [Column("parameters", numeric=False, key=True), Column("correlation")],
              [[k, f"{v:+.3f}"] for k, v in out["correlations"].items()])
