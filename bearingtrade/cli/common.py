@@ -88,13 +88,17 @@ DelimiterOpt = Annotated[Optional[str], typer.Option("--delimiter", help="CSV de
                                                      "(default: from the header line).", show_default=False)]
 DecimalOpt = Annotated[Optional[str], typer.Option("--decimal", help="Decimal separator of the CSV numbers: '.' or "
                                                    "',' (default: from the data).", show_default=False)]
+DetailOpt = Annotated[bool, typer.Option("--detail", "-v", help="Print the full tables (the inputs and their "
+                                         "sources, the intermediate quantities) after the headline.")]
 
 
 # ----------------------------------------------------------------------------- consoles and messages
 
 def _stderr():
+    """Where warnings and errors go; as wide as the terminal (or COLUMNS), else as wide as :func:`console`'s."""
     from rich.console import Console
-    return Console(stderr=True, highlight=False)
+    width = None if sys.stderr.isatty() or os.environ.get("COLUMNS") else _terminal_width() or 200
+    return Console(stderr=True, highlight=False, width=width)
 
 
 def console():
@@ -118,22 +122,75 @@ def _terminal_width() -> int | None:
     return None
 
 
-def warn(msg: str) -> None:
+def _prose(con, text, style: str | None = None, lead: tuple[str, str] | None = None) -> None:
+    """Escaped text wrapped at word boundaries to the console's width (a word longer than a line folds)."""
+    from rich.text import Text
     from .render import safe_text
-    _stderr().print(f"[yellow]warning:[/yellow] {safe_text(msg)}", soft_wrap=True)
+    body = Text(safe_text(text, markup=False), style=style or "")
+    if lead is not None:
+        body = Text.assemble(Text(lead[0], style=lead[1]), " ", body)
+    con.print(body, overflow="fold")
+
+
+def warn(msg: str) -> None:
+    _prose(_stderr(), msg, lead=("warning:", "yellow"))
 
 
 def fail(msg: str, code: int = 2):
-    from .render import safe_text
-    _stderr().print(f"[bold red]error:[/bold red] {safe_text(msg)}", soft_wrap=True)
+    _prose(_stderr(), msg, lead=("error:", "bold red"))
     raise typer.Exit(code)
 
 
 def say(con, text: str, style: str | None = None) -> None:
-    """One line of plain (escaped) text, soft-wrapped: never cut."""
+    """A paragraph of plain (escaped) text, wrapped at word boundaries to the console width: never cut."""
+    _prose(con, text, style)
+
+
+def _hanging(text: str, width: int, first: str, indent: int) -> list[str]:
+    """``text`` wrapped at spaces to ``width`` after ``first``, continuation lines indented by ``indent``."""
+    import textwrap
+    return textwrap.wrap(text, width=max(width, indent + 12), initial_indent=first, subsequent_indent=" " * indent,
+                         break_long_words=True, break_on_hyphens=False) or [first.rstrip()]
+
+
+def _print_lines(con, lines: list[str], style: str | None = None) -> None:
+    from rich.text import Text
+    for line in lines:
+        con.print(Text(line, style=style or ""), overflow="fold", crop=False)
+
+
+def bullets(con, lead: str, items: Sequence[str], style: str | None = None) -> None:
+    """``lead`` then one ``- item`` per line, each wrapped at words with a hanging indent."""
     from .render import safe_text
-    body = safe_text(text)
-    con.print(f"[{style}]{body}[/{style}]" if style else body, soft_wrap=True)
+    if lead:
+        say(con, lead, style)
+    for item in items:
+        _print_lines(con, _hanging(safe_text(item, markup=False), con.width, "  - ", 4), style)
+
+
+def headline(con, title: str, items: Sequence[tuple[str, str]], notes: Sequence[str] = ()) -> None:
+    """The answer first: a bold ``title``, then one ``label  value`` line per item, then ``notes`` (yellow).
+
+    Values wrap at spaces under their own column (a number is never cut).
+    """
+    from .render import safe_text
+    say(con, title, "bold")
+    width = con.width
+    label_w = min(max([len(k) for k, _ in items] or [1]), max(8, width // 3))
+    for k, v in items:
+        k, v = safe_text(k, markup=False), safe_text(v, markup=False)
+        first = f"  {k:<{label_w}}  "
+        if len(first) > label_w + 4:           # a long label: the value starts on the next line
+            _print_lines(con, [first.rstrip()])
+            first = " " * (label_w + 4)
+        _print_lines(con, _hanging(v, width, first, label_w + 4))
+    for n in notes:
+        _print_lines(con, _hanging(safe_text(n, markup=False), width, "  ! ", 4), "yellow")
+
+
+def detail_hint(con, what: str) -> None:
+    """The last line of a default (headline) output: what ``--detail`` adds."""
+    say(con, f"--detail (-v) adds {what}; --json gives every number.", "dim")
 
 
 def show(con, title: str, columns, rows, styles=None) -> None:

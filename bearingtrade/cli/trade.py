@@ -12,9 +12,9 @@ from typing import Annotated, Optional
 import numpy as np
 import typer
 
-from .common import (MAX_MAP_POINTS, ConfigArg, CsvOpt, DecimalOpt, DelimiterOpt, JsonOpt, PluginOpt, PngOpt,
+from .common import (MAX_MAP_POINTS, ConfigArg, CsvOpt, DecimalOpt, DelimiterOpt, DetailOpt, JsonOpt, PluginOpt, PngOpt,
                      SetOpt, app, check, console, deliver, exclusive, guarded, linspace_checked, load, parse_floats,
-                     parse_range, said_written, say, sci, show, show_warnings, sig)
+                     parse_range, said_written, say, sci, show, show_warnings, sig, headline, detail_hint, bullets)
 from ..units import NM_PER_OZIN
 from .render import Column
 
@@ -26,8 +26,10 @@ MAX_SCALE = 1e6
 
 @app.command()
 @guarded
-def torque(config: ConfigArg = None, json_out: JsonOpt = False, plugin: PluginOpt = None, set_: SetOpt = None) -> None:
+def torque(config: ConfigArg = None, json_out: JsonOpt = False, plugin: PluginOpt = None, set_: SetOpt = None,
+           detail: DetailOpt = False) -> None:
     """Total friction torque of the joint and its breakdown (Eq. 35), with the contact state."""
+    from ..reporting.headlines import torque_headline
     from ..reporting.reports import effective_changes, torque_report
     joint = load(config, plugin, set_)
     r = torque_report(joint)
@@ -35,21 +37,30 @@ def torque(config: ConfigArg = None, json_out: JsonOpt = False, plugin: PluginOp
     if deliver(r, json_out):
         return
     con = console()
-    show(con, f"{r['joint']}  ({r['config']})", [Column("input", numeric=False, key=True), Column("value"),
-                                                 Column("unit", numeric=False), Column("source", numeric=False)],
-         [[row["key"], sig(row["value"], 6), row["unit"], row["source"]] for row in r["inputs"]])
+    h = torque_headline(r, joint)
+    headline(con, f"{r['joint']}  ({r['config']})", h["items"], h["notes"])
+    for ch in effective_changes(r, joint):
+        say(con, f"effective {ch['key']} = {ch['effective']:.5g} (config {ch['config']:.5g}), changed by the input "
+                 f"effects")
+    if r["design"]["checks"] and any(not c["passes"] for c in r["design"]["checks"]) and not detail:
+        _show_checks(con, r["design"], bases=False)
+    if not detail:
+        detail_hint(con, "the torque table, the inputs and their sources, the contact state, the contacts, the "
+                         "design and [limits] tables")
+        return
     title = "Friction torque (Eq. 35" + (" components + effects)" if r["effects"] else ", steady rolling)")
     rows = [[k, sci(v), sig(v / NM_PER_OZIN), f"{100 * r['components_share'][k]:.1f} %"]
             for k, v in r["components_Nm"].items()]
     rows.append(["total", sci(r["torque_Nm"]), sig(r["torque_ozin"]), "100 %"])
     show(con, title, [Column("quantity", numeric=False, key=True), Column("torque", "N*m"), Column("torque", "oz-in"),
                       Column("share")], rows, styles=[None] * (len(rows) - 1) + ["bold"])
+    show(con, "Inputs", [Column("input", numeric=False, key=True), Column("value"),
+                         Column("unit", numeric=False), Column("source", numeric=False)],
+         [[row["key"], sig(row["value"], 6), row["unit"], row["source"]] for row in r["inputs"]])
     a = (f"{sig(r['A1'])} / {sig(r['A2'])} / {sig(r['A3'])}" if r["A1"] is not None
          else "n/a (circular formulas only)")
-    state = [("ball normal load P", sig(r["ball_load_N"]), "N"), ("balls in the set n_b", str(r["n_balls"]), "-"),
-             ("semi-major axis b", sig(r["semi_major_axis_m"]), "m"),
-             ("semi-minor axis a_i", sig(r["semi_minor_axis_inner_m"]), "m"),
-             ("semi-minor axis a_o", sig(r["semi_minor_axis_outer_m"]), "m"),
+    # the angles, the ball load and the semi-axes are in the contact and design tables below: shown once
+    state = [("balls in the set n_b", str(r["n_balls"]), "-"), ("ball normal load P", sig(r["ball_load_N"]), "N"),
              ("outer contact radius R_o", sig(r["outer_contact_radius_m"]), "m"),
              ("spin parameter eps", sig(r["epsilon"]), "-"), ("band half-width delta", sig(r["delta"]), "-"),
              ("spin coefficient C_z", sig(r["spin_coefficient"]), "-"),
@@ -59,17 +70,13 @@ def torque(config: ConfigArg = None, json_out: JsonOpt = False, plugin: PluginOp
              ("Eq. 37 coefficients A1 / A2 / A3", a, "-"),
              ("nondimensional torque T/(n_b P r_b)", sig(r["nondimensional_torque"]), "-")]
     if r["hertz"] != "circular":
-        state[3:3] = [("semi-major axis b_o (outer)", sig(r["semi_major_axis_outer_m"]), "m")]
-        state[8:8] = [("spin parameter eps_o (outer)", sig(r["epsilon_outer"]), "-")]
-        state[12:12] = [("conformity coefficient C_ro (outer)", sig(r["conformity_coefficient_outer"]), "-")]
-    state[:0] = [("operating contact angle beta", sig(r["operating_contact_angle_deg"], 6), "deg"),
-                 ("free (unloaded) contact angle", sig(r["free_contact_angle_deg"], 6), "deg")]
+        state[4:4] = [("spin parameter eps_o (outer)", sig(r["epsilon_outer"]), "-")]
+        state[8:8] = [("conformity coefficient C_ro (outer)", sig(r["conformity_coefficient_outer"]), "-")]
     show(con, "Contact state (per ball)", [Column("quantity", numeric=False, key=True), Column("value"),
                                            Column("unit", numeric=False)], [list(s) for s in state])
     _show_design(con, r)
-    for ch in effective_changes(r, joint):
-        say(con, f"effective {ch['key']} = {ch['effective']:.5g} (config {ch['config']:.5g}), changed by the input "
-                 f"effects")
+    if r["design"]["checks"]:
+        _show_checks(con, r["design"])
     extra = f"; effects: {', '.join(r['effects'])}" if r["effects"] else ""
     say(con, f"kinematics = {r['kinematics']}, hertz = {r['hertz']}, contact_angle = {r['contact_angle']}{extra}", "dim")
 
@@ -102,7 +109,6 @@ def _show_design(con, r: dict) -> None:
     spacing = st["bearing_spacing_m"]
     rows = [["operating / free contact angle", f"{sig(d['operating_contact_angle_deg'], 5)} / "
              f"{sig(d['free_contact_angle_deg'], 5)}", "deg"],
-            ["ball load Q", sig(d["ball_load_N"]), "N"],
             ["largest b/r_b (Hertz validity < 0.3)", sig(d["contact_size_ratio"], 3), "-"],
             ["axial stiffness: one bearing / pair", f"{sig(st['bearing_axial_N_per_um'])} / {sig(st['pair_axial_N_per_um'])}",
              "N/um"],
@@ -124,26 +130,30 @@ def _show_design(con, r: dict) -> None:
                  ["launch: pair gaps", "yes" if ln["gapped"] else "no", "-"]]
     show(con, f"Design (exact Hertz, rigid rings; contact angle read as {d['contact_angle']})",
          [Column("quantity", numeric=False, key=True), Column("value"), Column("unit", numeric=False)], rows)
-    if d["checks"]:
-        crow = []
-        for c in d["checks"]:
-            stress = "GPa, mean" if c["basis"].startswith("mean") else "GPa, p0"
-            scale, unit = (1e-9, stress) if c["unit"] == "Pa" else (1e-6, "N/um") if c["unit"] == "N/m" else (
-                (1e-3, "N*m/mrad") if c["unit"] == "N*m/rad" else (1.0, c["unit"]))
-            crow.append([c["name"], ("<= " if c["sense"] == "max" else ">= ") + sig(c["limit"] * scale if c["limit"]
-                                                                                   is not None else None),
-                         sig(c["actual"] * scale if c["actual"] is not None else None), unit,
-                         f"{100 * c['margin']:+.1f} %" if c["margin"] is not None else "unbounded",
-                         "pass" if c["passes"] else "FAIL"])
-        show(con, "Limits ([limits]; margin = allowable/actual - 1 for a maximum, actual/required - 1 for a minimum)",
-             [Column("check", numeric=False, key=True), Column("limit"), Column("actual"), Column("unit", numeric=False),
-              Column("margin"), Column("result", numeric=False)], crow,
-             styles=[None if c["passes"] else "bold red" for c in d["checks"]])
-        for c in d["checks"]:
-            say(con, f"{c['name']}: {c['basis']}", "dim")
     for note in d["notes"]:
         say(con, note, "dim")
     say(con, d["basis"], "dim")
+
+
+def _show_checks(con, d: dict, bases: bool = True) -> None:
+    """The [limits] checks: limit, actual, margin and result; with ``bases`` the sentence behind each."""
+    crow = []
+    for c in d["checks"]:
+        stress = "GPa, mean" if c["basis"].startswith("mean") else "GPa, p0"
+        scale, unit = (1e-9, stress) if c["unit"] == "Pa" else (1e-6, "N/um") if c["unit"] == "N/m" else (
+            (1e-3, "N*m/mrad") if c["unit"] == "N*m/rad" else (1.0, c["unit"]))
+        crow.append([c["name"], ("<= " if c["sense"] == "max" else ">= ") + sig(c["limit"] * scale if c["limit"]
+                                                                               is not None else None),
+                     sig(c["actual"] * scale if c["actual"] is not None else None), unit,
+                     f"{100 * c['margin']:+.1f} %" if c["margin"] is not None else "unbounded",
+                     "pass" if c["passes"] else "FAIL"])
+    show(con, "Limits ([limits]; margin = allowable/actual - 1 for a maximum, actual/required - 1 for a minimum)",
+         [Column("check", numeric=False, key=True), Column("limit"), Column("actual"), Column("unit", numeric=False),
+          Column("margin"), Column("result", numeric=False)], crow,
+         styles=[None if c["passes"] else "bold red" for c in d["checks"]])
+    if bases:
+        for c in d["checks"]:
+            say(con, f"{c['name']}: {c['basis']}", "dim")
 
 
 # ----------------------------------------------------------------------------- sweeps

@@ -1,0 +1,114 @@
+"""The answer first: the few numbers each command exists for, as ``(label, value with unit)`` lines.
+
+A headline shapes what a report already holds (it computes nothing the report does not, except
+Eq. 41's breakaway angle from the torque, through :func:`bearingtrade.mechanics.friction.breakaway_angle`).
+Every value carries its unit; a regime limit that changes the model (the spin parameter
+``eps >= 0.5``, where the whole contact slips and the conformity term is exactly 0) is a note of
+the headline, never only a warning that scrolls away.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..mechanics import friction
+from ..mechanics.strip import EPSILON_SATURATION
+from ..units import NM_PER_OZIN
+
+__all__ = ["torque_headline", "saturation_note", "fmt_torque", "optimum_words", "EPSILON_SATURATION"]
+
+
+def _g(x, n: int = 4) -> str:
+    if x is None or not math.isfinite(float(x)):
+        return "-"
+    return f"{float(x):.{n}g}"
+
+
+def _nm(x) -> str:
+    return "0" if x == 0 else f"{float(x):.3e}"
+
+
+def fmt_torque(t_Nm) -> str:
+    """``3.8250e-03 N*m = 0.5417 oz-in`` (5 significant figures in N*m, 4 in oz-in)."""
+    if t_Nm is None or not math.isfinite(float(t_Nm)):
+        return "-"
+    return f"{float(t_Nm):.4e} N*m = {float(t_Nm) / NM_PER_OZIN:.4g} oz-in"
+
+
+def saturation_note(eps_max: float, where: str = "") -> str | None:
+    """The headline note for a saturated spin parameter, or None when ``eps_max < 0.5``.
+
+    ``where`` says where it happens ("at 34 of 161 angles, beta >= 38.1 deg"); empty for one joint.
+    """
+    if eps_max is None or not math.isfinite(eps_max) or eps_max < EPSILON_SATURATION:
+        return None
+    lead = f"spin parameter eps = {eps_max:.3g} >= {EPSILON_SATURATION:g}" if not where else \
+        f"spin parameter eps >= {EPSILON_SATURATION:g} {where}"
+    return (f"{lead}: the whole contact slips (M_z = 0.375 mu P b) and the conformity term is exactly 0 there "
+            f"(a regime limit of the strip theory, not a small conformity loss)")
+
+
+def optimum_words(free: bool = False) -> str:
+    """What the paper's angle optimum is the optimum of, in those words."""
+    return ("beta minimising T/(n_b P r_b) (nondimensional)" if not free
+            else "free beta minimising T/(n_b P r_b) (nondimensional)")
+
+
+def torque_headline(r: dict[str, Any], joint) -> dict[str, Any]:
+    """Headline items and notes of the ``torque`` command from its report ``r``."""
+    items: list[tuple[str, str]] = [("total friction torque", fmt_torque(r["torque_Nm"]) + "  (Eq. 35)")]
+    comps = r["components_Nm"]
+    share = r["components_share"]
+    items.append(("split", ", ".join(f"{k} {_nm(v)} N*m ({100 * share[k]:.1f} %)" for k, v in comps.items())))
+    angle = float(np.rad2deg(friction.breakaway_angle(r["torque_Nm"], joint.inputs["cg_radius_m"],
+                                                      joint.inputs["moving_mass_kg"])))
+    cap = float(friction.gravity_torque_capacity(joint.inputs["cg_radius_m"], joint.inputs["moving_mass_kg"]))
+    items.append(("breakaway angle", f"{angle:.4g} deg (gravity test, Eq. 41)" if math.isfinite(angle) else
+                  f"never: T exceeds r_cg m_j g = {cap:.4g} N*m"))
+    d = r["design"]
+    inner, outer = d.get("inner") or {}, d.get("outer") or {}
+    race = "inner" if (inner.get("peak_pressure_Pa") or 0) >= (outer.get("peak_pressure_Pa") or 0) else "outer"
+    stress = (f"p0 {_g((d.get('peak_pressure_Pa') or math.nan) / 1e9)} GPa, mean "
+              f"{_g((d.get('mean_pressure_Pa') or math.nan) / 1e9)} GPa ({race} race, exact Hertz)")
+    check = next((c for c in d.get("checks") or [] if c["name"] == "contact_stress"), None)
+    if check is not None and check.get("limit") is not None:
+        kind = "mean" if check["basis"].startswith("mean") else "p0"
+        allow = f"allowable {_g(check['limit'] / 1e9)} GPa {kind}"
+        if d.get("grade"):
+            allow += f" ({d['grade']})"
+        margin = f"margin {100 * check['margin']:+.1f} %" if check.get("margin") is not None else ""
+        stress += f"; {allow}: {margin}, {'pass' if check['passes'] else 'FAIL'}"
+    elif d.get("grade_allowables"):
+        allow = " / ".join(f"{_g(a['stress_Pa'] / 1e9)} ({a['condition']})" for a in d["grade_allowables"])
+        kind = d["grade_allowables"][0]["kind"]
+        stress += f"; {d['grade']} allowable {allow} GPa {kind}"
+    else:
+        stress += "; no allowable (give [material] grade)"
+    items.append(("peak contact stress", stress))
+    st = d.get("stiffness") or {}
+    if st.get("pair_axial_N_per_um") is not None:
+        stiff = f"axial {_g(st['pair_axial_N_per_um'])} N/um, radial {_g(st.get('pair_radial_N_per_um'))} N/um"
+        if st.get("pair_moment_Nm_per_mrad") is not None:
+            stiff += f", moment {_g(st['pair_moment_Nm_per_mrad'])} N*m/mrad"
+        items.append(("pair stiffness", stiff))
+    elif st.get("bearing_axial_N_per_um") is not None:
+        items.append(("bearing stiffness", f"axial {_g(st['bearing_axial_N_per_um'])} N/um (one bearing)"))
+    checks = d.get("checks") or []
+    if checks:
+        failed = [c["name"] for c in checks if not c["passes"]]
+        items.append(("[limits]", f"all {len(checks)} checks pass" if not failed else
+                      f"{len(failed)} of {len(checks)} checks FAIL: {', '.join(failed)}"))
+    sources: dict[str, int] = {}
+    for row in r.get("inputs") or []:
+        sources[row["source"]] = sources.get(row["source"], 0) + 1
+    if sources:
+        items.append(("inputs", ", ".join(f"{n} {src}" for src, n in sources.items())))
+    notes = []
+    eps = max(float(r["epsilon"]), float(r.get("epsilon_outer") or r["epsilon"]))
+    note = saturation_note(eps)
+    if note:
+        notes.append(note)
+    return {"items": items, "notes": notes}
