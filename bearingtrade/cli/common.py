@@ -148,9 +148,12 @@ def say(con, text: str, style: str | None = None) -> None:
 
 def _hanging(text: str, width: int, first: str, indent: int) -> list[str]:
     """``text`` wrapped at spaces to ``width`` after ``first``, continuation lines indented by ``indent``."""
+    import re
     import textwrap
-    return textwrap.wrap(text, width=max(width, indent + 12), initial_indent=first, subsequent_indent=" " * indent,
-                         break_long_words=True, break_on_hyphens=False) or [first.rstrip()]
+    glued = re.sub(r"(\d) (%|N\*m|oz-in|deg|GPa|N/um|N\b|mm|um)", "\\1\x00\\2", text)  # a number keeps its unit
+    lines = textwrap.wrap(glued, width=max(width, indent + 12), initial_indent=first, subsequent_indent=" " * indent,
+                          break_long_words=True, break_on_hyphens=False) or [first.rstrip()]
+    return [line.replace("\x00", " ") for line in lines]
 
 
 def _print_lines(con, lines: list[str], style: str | None = None) -> None:
@@ -186,6 +189,29 @@ def headline(con, title: str, items: Sequence[tuple[str, str]], notes: Sequence[
         _print_lines(con, _hanging(v, width, first, label_w + 4))
     for n in notes:
         _print_lines(con, _hanging(safe_text(n, markup=False), width, "  ! ", 4), "yellow")
+
+
+def sentences(text: str) -> list[str]:
+    """``text`` cut into its sentences and ``;``-clauses, outside parentheses (a verdict as bullets)."""
+    out, depth, start = [], 0, 0
+    i = 0
+    while i < len(text):
+        ch = text[i]
+        if ch in "([":
+            depth += 1
+        elif ch in ")]":
+            depth = max(0, depth - 1)
+        elif depth == 0 and ch in ".;:" and text[i + 1:i + 2] == " " and (
+                ch == ";" or (ch == "." and text[i + 2:i + 3].isupper())):
+            part = text[start:i + (1 if ch == "." else 0)].strip()
+            if part:
+                out.append(part)
+            start = i + 2
+        i += 1
+    tail = text[start:].strip()
+    if tail:
+        out.append(tail)
+    return out
 
 
 def detail_hint(con, what: str) -> None:

@@ -11,8 +11,9 @@ from typing import Annotated, Optional
 
 import typer
 
-from .common import (DecimalOpt, DelimiterOpt, JsonOpt, PluginOpt, PngOpt, SetOpt, app, check, console, deliver,
-                     guarded, load, said_written, say, sci, show, sig, warn)
+from .common import (DecimalOpt, DelimiterOpt, DetailOpt, JsonOpt, PluginOpt, PngOpt, SetOpt, app, bullets, check,
+                     console, deliver, detail_hint, guarded, headline, load, said_written, say, sci, sentences, show,
+                     sig, warn)
 from .render import Column
 
 ErrorModelOpt = Annotated[str, typer.Option("--error-model", help="auto (sigma if the data or a declaration give "
@@ -67,22 +68,33 @@ def _write_rows(path, rows: dict, report: dict) -> None:
     write_csv(path, *rows_csv(rows), comments=csv_identity(report))
 
 
+def _title(r, what: str) -> str:
+    return f"{r['joint']} vs {r['data']}: {what}"
+
+
+def _data_items(r) -> list[tuple[str, str]]:
+    """The headline lines every measurement command shares: the rows, the error model, the noise floor."""
+    return [("rows", f"n = {r['n']}" + (f" (of {r['rows_in_file']} in the file)" if r["rows_in_file"] != r["n"]
+                                        else "") + f", error model {r['error_model']}; error = predicted - measured"),
+            ("noise floor", r["noise"]["text"])]
+
+
 def _print_preamble(con, r) -> None:
-    say(con, f"{r['joint']} vs {r['data']}: n = {r['n']}" + (f" (of {r['rows_in_file']} rows)"
-                                                             if r["rows_in_file"] != r["n"] else "")
-        + f", error model {r['error_model']}; error = predicted - measured", "bold")
-    say(con, f"noise floor: {r['noise']['text']}")
+    """What stays in the default output below the headline: noise findings, units hint (the rest: --detail)."""
     for f in r["noise"]["findings"]:
         say(con, f"noise floor: {f}", "yellow")
-    if r.get("fitted_note"):
-        say(con, f"degrees of freedom: {r['fitted_note']}")
-    if r.get("trace"):
-        say(con, f"trace: {r['trace']['reduction']}; the model: {r['trace']['model_form']}")
     if r.get("unit_hint"):
         say(con, f"units? {r['unit_hint']['message']}.", "bold red")
 
 
-def _print_structure(con, struct, title="Residual structure") -> None:
+def _print_context(con, r) -> None:
+    if r.get("fitted_note"):
+        say(con, f"degrees of freedom: {r['fitted_note']}")
+    if r.get("trace"):
+        say(con, f"trace: {r['trace']['reduction']}; the model: {r['trace']['model_form']}")
+
+
+def _print_structure(con, struct, title="Residual structure", sentences_too: bool = True) -> None:
     if not struct or not struct["findings"]:
         return
     from ..fitting.noise import fmt_p
@@ -93,9 +105,10 @@ def _print_structure(con, struct, title="Residual structure") -> None:
          [Column("test", numeric=False, key=True), Column("columns", numeric=False), Column("statistic", numeric=False),
           Column("p"), Column("p (adjusted)"), Column("significant", numeric=False)], rows,
          styles=["bold red" if f["significant"] else None for f in struct["findings"]])
-    for f in struct["findings"]:
-        if f["significant"]:
-            say(con, f"structure: {f['sentence']}", "bold red")
+    if sentences_too:
+        for f in struct["findings"]:
+            if f["significant"]:
+                say(con, f"structure: {f['sentence']}", "bold red")
 
 
 def _print_outliers(con, outliers) -> None:
@@ -137,7 +150,8 @@ def effects(plugin: PluginOpt = None, json_out: JsonOpt = False,
 @guarded
 def compare(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: PngOpt = None, csv: RowsCsvOpt = None,
             plugin: PluginOpt = None, error_model: ErrorModelOpt = "auto", sigma: SigmaOpt = None,
-            set_: SetOpt = None, delimiter: DelimiterOpt = None, decimal: DecimalOpt = None) -> None:
+            set_: SetOpt = None, delimiter: DelimiterOpt = None, decimal: DecimalOpt = None,
+            detail: DetailOpt = False) -> None:
     """Compare the model with measurements: errors, noise floor, lack of fit, residual structure, outliers."""
     from ..fitting.compare import compare as run_compare
     from ..reporting import plots
@@ -148,17 +162,35 @@ def compare(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: Pn
                png=outs["--png"], plot=plots.plot_compare):
         return
     con = console()
-    _print_preamble(con, r)
     m = r["metrics"]
+    a = r["agreement"]
+    color = {"within_noise": "green", "disagrees": "red", "scale_mismatch": "red"}.get(a["kind"], "cyan")
+    items = [("RMSE", f"{sig(m['rmse_Nm'])} N*m" + (f" ({m['rms_pct']:.2f} % rms)" if m["rms_pct"] is not None else "")),
+             ("bias", f"{m['bias_Nm']:+.4g} N*m" + (f" ({m['bias_pct']:+.2f} %)" if m["bias_pct"] is not None else "")),
+             ("goodness of fit", r["fitness"]["text"]), *_data_items(r)]
+    if r["effects"]:
+        items.append(("effects in the model", ", ".join(r["effects"])))
+    headline(con, _title(r, "model vs measurements"), items)
+    _print_preamble(con, r)
+    bullets(con, "agreement:", sentences(a["message"]), f"bold {color}")
+    if r["band_Nm"]:
+        bullets(con, "[uncertainty]:", sentences(r["uncertainty_verdict"]))
+    struct = r["structure"]
+    sig_found = [f for f in (struct or {}).get("findings") or [] if f["significant"]]
+    if sig_found:
+        bullets(con, "residual structure:", [f["sentence"] for f in sig_found], "bold red")
+    if not detail:
+        detail_hint(con, "every metric, the worst rows, outliers, the [uncertainty] band per parameter and the "
+                         "residual-structure tests")
+        said_written(con, plot=outs["--png"], CSV=outs["--csv"])
+        return
+    _print_context(con, r)
     rows = [["rows n", str(m["n"])],
             ["RMSE", f"{sig(m['rmse_Nm'])} N*m" + (f"  ({m['rms_pct']:.2f} % rms)" if m["rms_pct"] is not None else "")],
             ["MAE", f"{sig(m['mae_Nm'])} N*m"],
             ["bias", f"{m['bias_Nm']:+.4g} N*m" + (f"  ({m['bias_pct']:+.2f} %)" if m["bias_pct"] is not None else "")]]
     if m["mape_pct"] is not None:
         rows.append(["MAPE", f"{m['mape_pct']:.2f} %"])
-    rows.append(["goodness of fit", r["fitness"]["text"]])
-    if r["effects"]:
-        rows.append(["effects in the model", ", ".join(r["effects"])])
     show(con, "Model vs measurements", [Column("metric", numeric=False, key=True), Column("value", numeric=False)], rows)
     show(con, "Worst rows", [Column("line", key=True), Column("measured", "N*m"), Column("predicted", "N*m"),
                              Column("error", "N*m"), Column("error", "%")],
@@ -167,25 +199,23 @@ def compare(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: Pn
     _print_outliers(con, r["outliers"])
     if r["band_Nm"]:
         b = r["band_Nm"]
-
-        def end(v, top=False):  # an unbounded top is said, an end without a value is '-' (never nan)
-            return f"{v:.3f}" if v is not None else ("unbounded" if top and b["unbounded_above"] else "-")
-        rows = [[k, v["uncertainty"], end(v["low_ratio"]), end(v["high_ratio"], True)]
+        rows = [[k, v["uncertainty"], _end(v["low_ratio"]), _end(v["high_ratio"], b)]
                 for k, v in b["parameters"].items()]
-        rows += [["all, worst case", "", end(b["low_ratio"]), end(b["high_ratio"], True)],
-                 ["all, root-sum-square", "", end(b["rss_low_ratio"]), end(b["rss_high_ratio"], True)]]
+        rows += [["all, worst case", "", _end(b["low_ratio"]), _end(b["high_ratio"], b)],
+                 ["all, root-sum-square", "", _end(b["rss_low_ratio"]), _end(b["rss_high_ratio"], b)]]
         show(con, "Torque band from [uncertainty] (ratio to the nominal prediction)",
              [Column("parameter", numeric=False, key=True), Column("uncertainty"), Column("low"), Column("high")], rows)
         for note in b["notes"]:
             say(con, f"note: {note}", "dim")
-        say(con, r["uncertainty_verdict"])
     else:
         say(con, "no [uncertainty] section in the config: no parameter-uncertainty band", "dim")
-    _print_structure(con, r["structure"])
-    a = r["agreement"]
-    color = {"within_noise": "green", "disagrees": "red", "scale_mismatch": "red"}.get(a["kind"], "cyan")
-    say(con, f"agreement: {a['message']}", f"bold {color}")
+    _print_structure(con, r["structure"], sentences_too=False)
     said_written(con, plot=outs["--png"], CSV=outs["--csv"])
+
+
+def _end(v, band=None) -> str:
+    """A band end: 3 decimals; an unbounded top (``band`` given) is said; a missing end is '-' (never nan)."""
+    return f"{v:.3f}" if v is not None else ("unbounded" if band is not None and band["unbounded_above"] else "-")
 
 
 def _param_text(values: dict, errors: dict, at_bound=()) -> str:
@@ -202,7 +232,7 @@ def _param_text(values: dict, errors: dict, at_bound=()) -> str:
 def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: PngOpt = None, csv: RowsCsvOpt = None,
              plugin: PluginOpt = None, error_model: ErrorModelOpt = "auto", sigma: SigmaOpt = None,
              robust: RobustOpt = False, set_: SetOpt = None, delimiter: DelimiterOpt = None,
-             decimal: DecimalOpt = None) -> None:
+             decimal: DecimalOpt = None, detail: DetailOpt = False) -> None:
     """Fit every candidate effect the data can test, rank them by BIC, test what remains, and give a verdict."""
     from ..fitting.diagnose import diagnose as run_diagnose
     from ..fitting.noise import fmt_p
@@ -214,28 +244,55 @@ def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: P
                png=outs["--png"], plot=plots.plot_diagnose):
         return
     con = console()
+    v = r["verdict"]
+    color = {"high": "green", "moderate": "yellow", "low": "yellow"}.get(v["confidence"], "cyan")
+    items = [("verdict", (v.get("headline") or v["kind"])
+              + ("" if v["confidence"] == "none" else f" ({v['confidence']} confidence)"))]
+    best = r["candidates"][0] if r["candidates"] else None
+    if best is not None:
+        items.append(("best candidate", f"{best['effect']}: RMSE {sig(r['baseline_rmse_Nm'])} -> "
+                                        f"{sig(best['rmse_Nm'])} N*m, explains "
+                                        f"{max(0.0, 100 * best['explained_share']):.0f} %, {_bic_gain(best)}"))
+    else:
+        items.append(("without a new effect", f"RMSE {sig(r['baseline_rmse_Nm'])} N*m"))
+    items += _data_items(r)
+    headline(con, _title(r, "which effect is missing?"), items)
     _print_preamble(con, r)
+    bullets(con, "the evidence:", sentences(v["message"]), f"bold {color}")
+    rows = [[c["effect"], sig(c["rmse_Nm"]), f"{max(0.0, 100 * c['explained_share']):.0f} %",
+             f"{-c['bic_vs_none']:+.1f}", f"{c['delta_bic']:.1f}"] + (
+        [_param_text(c["params"], c["stderr"], [n.split(".", 1)[1] for n in c["at_bound"]]),
+         fmt_p(c["fitness"]["p_value"]), sig(c["cv_rmse_Nm"])] if detail else [])
+        for c in r["candidates"]]
+    show(con, "Candidates, best first (BIC improvement over adding nothing: higher = better)",
+         [Column("effect", numeric=False, key=True), Column("RMSE", "N*m"), Column("explained"),
+          Column("BIC improvement"), Column("BIC behind best")]
+         + ([Column("fitted parameters +/- standard error", numeric=False), Column("lack of fit p"),
+             Column("CV RMSE", "N*m")] if detail else []), rows)
+    if not detail:
+        n_sig = sum(1 for f in (r["structure"] or {}).get("findings") or [] if f["significant"])
+        if n_sig:
+            say(con, f"{n_sig} significant residual structure finding(s) without a new effect (--detail lists them)",
+                "yellow")
+        detail_hint(con, "the fitted parameters, lack of fit and cross-validation of each candidate, the "
+                         "residual-structure tests and outliers")
+        said_written(con, plot=outs["--png"], CSV=outs["--csv"])
+        return
+    _print_context(con, r)
     say(con, f"without a new effect: RMSE {sig(r['baseline_rmse_Nm'])} N*m, {r['baseline_fitness']['text']}"
         + (f"; already in the model: {', '.join(r['existing_effects'])} (refitted with each candidate)"
            if r["existing_effects"] else ""))
-    rows = [[c["effect"], _param_text(c["params"], c["stderr"], [n.split(".", 1)[1] for n in c["at_bound"]]),
-             sig(c["rmse_Nm"]), f"{max(0.0, 100 * c['explained_share']):.0f} %", f"{c['delta_bic']:.1f}",
-             f"{c['bic_vs_none']:+.1f}", fmt_p(c["fitness"]["p_value"]), sig(c["cv_rmse_Nm"])]
-            for c in r["candidates"]]
-    show(con, "Candidates, best first (evidence: BIC)",
-         [Column("effect", numeric=False, key=True), Column("fitted parameters +/- standard error", numeric=False),
-          Column("RMSE", "N*m"), Column("explained"), Column("delta BIC"), Column("BIC vs none"),
-          Column("lack of fit p"), Column("CV RMSE", "N*m")], rows)
     say(con, f"cross-validation: {r['cross_validation']['method']} over {r['cross_validation']['groups']}", "dim")
     for s in r["skipped"]:
         say(con, f"not a candidate: {s['effect']} ({s['reason']})", "dim")
     _print_structure(con, r["structure"], "Residual structure without a new effect")
     _print_outliers(con, r["outliers"])
-    v = r["verdict"]
-    color = {"high": "green", "moderate": "yellow", "low": "yellow"}.get(v["confidence"], "cyan")
-    label = "verdict" if v["confidence"] == "none" else f"verdict ({v['confidence']} confidence)"
-    say(con, f"{label}: {v['message']}", f"bold {color}")
     said_written(con, plot=outs["--png"], CSV=outs["--csv"])
+
+
+def _bic_gain(c) -> str:
+    """One BIC convention everywhere (table, plot, verdict): improvement over adding nothing, higher = better."""
+    return f"BIC improvement {-c['bic_vs_none']:+.1f} over adding nothing"
 
 
 @app.command()
@@ -252,7 +309,8 @@ def fit(config: ConfigReq, data: DataArg,
                                                     "TOML at their values (default: refit them too).")] = False,
         json_out: JsonOpt = False, png: PngOpt = None, csv: RowsCsvOpt = None, plugin: PluginOpt = None,
         error_model: ErrorModelOpt = "auto", sigma: SigmaOpt = None, robust: RobustOpt = False,
-        set_: SetOpt = None, delimiter: DelimiterOpt = None, decimal: DecimalOpt = None) -> None:
+        set_: SetOpt = None, delimiter: DelimiterOpt = None, decimal: DecimalOpt = None,
+        detail: DetailOpt = False) -> None:
     """Fit effects and/or config inputs to measurements (bounded least squares) and show the error fall.
 
     Effects already in the TOML are refitted together with the new ones (as diagnose does),
@@ -277,12 +335,34 @@ def fit(config: ConfigReq, data: DataArg,
                png=outs["--png"], plot=plots.plot_fit):
         return
     con = console()
+    mb, ma = out["metrics_before"], out["metrics_after"]
+    items = [("fitted", _param_text({(f"{e}.{p}" if e != p else p): v for e, vals in out["params"].items()
+                                     for p, v in vals.items()},
+                                    {(f"{e}.{p}" if e != p else p): se for e, vals in out["stderr"].items()
+                                     for p, se in vals.items()}, out["at_bound"])),
+             ("RMSE", f"{sig(mb['rmse_Nm'])} -> {sig(ma['rmse_Nm'])} N*m"),
+             ("BIC", f"{out['bic_before']:.1f} -> {out['bic_after']:.1f} (BIC improvement "
+                     f"{out['bic_before'] - out['bic_after']:+.1f})"), *_data_items(out)]
+    headline(con, _title(out, f"fit of {', '.join(out['with'])}"), items)
     _print_preamble(con, out)
+    bullets(con, "", sentences(summary_line(out)))
+    if out["stderr_note"]:
+        say(con, f"note: {out['stderr_note']}", "yellow")
     if out["robust"]:
         rb = out["robust"]
         say(con, f"robust: {len(rb['lines'])} outlier row(s) left out"
             + (f" (lines {', '.join(map(str, rb['lines'][:10]))})" if rb["lines"] else "")
-            + "; the figures below are ordinary least squares on the inliers")
+            + "; the figures above are ordinary least squares on the inliers")
+    n_sig = sum(1 for f in (out["structure_after"] or {}).get("findings") or [] if f["significant"])
+    if n_sig:
+        say(con, f"{n_sig} significant residual structure finding(s) after the fit"
+            + ("" if detail else " (--detail lists them)"), "yellow")
+    if not detail:
+        detail_hint(con, "the parameter table with units, correlations, the error before and after, the "
+                         "residual-structure tests and outliers")
+        said_written(con, joint=write, plot=outs["--png"], CSV=outs["--csv"])
+        return
+    _print_context(con, out)
     rows = []
     for e, vals in out["params"].items():
         for p, v in vals.items():
@@ -292,12 +372,9 @@ def fit(config: ConfigReq, data: DataArg,
     show(con, f"Fit of {', '.join(out['with'])} (error model {out['error_model']})",
          [Column("parameter", numeric=False, key=True), Column("value"), Column("+/- standard error"),
           Column("unit", numeric=False)], rows)
-    if out["stderr_note"]:
-        say(con, f"note: {out['stderr_note']}", "yellow")
     if out["correlations"]:
         show(con, "Parameter correlations", [Column("parameters", numeric=False, key=True), Column("correlation")],
              [[k, f"{v:+.3f}"] for k, v in out["correlations"].items()])
-    mb, ma = out["metrics_before"], out["metrics_after"]
     rows = [["RMSE [N*m]", sig(mb["rmse_Nm"]), sig(ma["rmse_Nm"])]]
     if mb["bias_pct"] is not None:
         rows += [["bias [%]", f"{mb['bias_pct']:+.2f}", f"{ma['bias_pct']:+.2f}"],
@@ -308,5 +385,4 @@ def fit(config: ConfigReq, data: DataArg,
                                          Column("after")], rows)
     _print_structure(con, out["structure_after"], "Residual structure after the fit")
     _print_outliers(con, out["outliers"])
-    say(con, summary_line(out))
     said_written(con, joint=write, plot=outs["--png"], CSV=outs["--csv"])

@@ -105,7 +105,7 @@ def torque_headline(r: dict[str, Any], joint) -> dict[str, Any]:
     for row in r.get("inputs") or []:
         sources[row["source"]] = sources.get(row["source"], 0) + 1
     if sources:
-        items.append(("inputs", ", ".join(f"{n} {src}" for src, n in sources.items())))
+        items.append(("inputs by source", ", ".join(f"{src}: {n}" for src, n in sources.items())))
     notes = []
     eps = max(float(r["epsilon"]), float(r.get("epsilon_outer") or r["epsilon"]))
     note = saturation_note(eps)
