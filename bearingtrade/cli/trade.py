@@ -170,8 +170,8 @@ def sweep_angle(config: ConfigArg = None,
                 steps: Annotated[int, typer.Option(help="Number of angles.")] = 161,
                 preload_scale: Annotated[str, typer.Option(help="Preload multipliers, comma-separated, one curve each.")] = "1",
                 png: PngOpt = None, csv: CsvOpt = None, json_out: JsonOpt = False, plugin: PluginOpt = None,
-                set_: SetOpt = None) -> None:
-    """Torque against contact angle (Fig. 10), minimum of each curve marked."""
+                set_: SetOpt = None, detail: DetailOpt = False) -> None:
+    """Torque against contact angle (Fig. 10), the nondimensional minimum of each curve marked."""
     from ..io.outputs import write_csv
     from ..reporting import plots
     from ..reporting.reports import ANGLE_OBJECTIVE, csv_identity, sweep_angle_csv, sweep_angle_report
@@ -187,10 +187,24 @@ def sweep_angle(config: ConfigArg = None,
                                                                               comments=csv_identity(r)),
                png=outs["--png"], plot=plots.plot_sweep_angle):
         return
+    from ..reporting.headlines import sweep_angle_headline
     con = console()
+    h = sweep_angle_headline(r)
+    headline(con, f"{r['joint']}: torque vs contact angle, {beta_from:g}-{beta_to:g} deg", h["items"], h["notes"])
     rows = []
     free = r["contact_angle"] == "free"
     limited = r["limits"] is not None
+    for c in r["curves"]:
+        m = c["minimum"]
+        if limited:
+            say(con, f"at the nondimensional optimum ({c['axial_preload_N']:.4g} N) [limits] fail: "
+                     f"{', '.join(m['violates'])}" if m["violates"] else
+                     f"at the nondimensional optimum ({c['axial_preload_N']:.4g} N) every [limits] check passes",
+                "yellow" if m["violates"] else None)
+    if not detail:
+        detail_hint(con, "the table of each curve's nondimensional optimum with its contact stress")
+        said_written(con, plot=outs["--png"], CSV=outs["--csv"])
+        return
     for c in r["curves"]:
         m = c["minimum"]
         p0 = max(m["peak_pressure_inner_Pa"] or 0.0, m["peak_pressure_outer_Pa"] or 0.0)
@@ -200,12 +214,12 @@ def sweep_angle(config: ConfigArg = None,
                      sci(m["nondimensional_torque"]), sci(m["torque_Nm"]), sig(m["torque_Nm"] / NM_PER_OZIN),
                      _gpa(p0), sig(m["pair_axial_stiffness_N_per_um"]),
                      *([", ".join(m["violates"]) or "none"] if limited else [])])
-    angle = "optimum free beta" if free else "optimum beta"
+    angle = "nondimensional optimum free beta" if free else "nondimensional optimum beta"
     show(con, f"{r['joint']}: minimum of T/(n_b P r_b) over {beta_from:g}-{beta_to:g} deg",
          [Column("preload scale", key=True), Column("preload", "N"), Column(angle, "deg"),
           *([Column("operating beta", "deg")] if free else []),
-          Column("T/(n_b P r_b)"), Column("T at optimum", "N*m"), Column("T at optimum", "oz-in"),
-          Column("p0 at optimum", "GPa"), Column("pair K_a", "N/um"),
+          Column("T/(n_b P r_b)"), Column("T there", "N*m"), Column("T there", "oz-in"),
+          Column("p0 there", "GPa"), Column("pair K_a there", "N/um"),
           *([Column("violates", numeric=False)] if limited else [])], rows)
     say(con, f"objective: {ANGLE_OBJECTIVE}", "dim")
     say(con, "p0 (larger of the two races) and the pair's axial stiffness K_a: exact Hertz at the optimum"

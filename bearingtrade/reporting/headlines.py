@@ -112,3 +112,53 @@ def torque_headline(r: dict[str, Any], joint) -> dict[str, Any]:
     if note:
         notes.append(note)
     return {"items": items, "notes": notes}
+
+
+def _saturated_where(betas, flags_per_point, what: str = "beta") -> str | None:
+    """``at 34 of 161 angles (beta 38.2-45 deg)`` for the points flagged saturated_spin, or None."""
+    hit = [float(b) for b, f in zip(betas, flags_per_point) if "saturated_spin" in (f or [])]
+    if not hit:
+        return None
+    return (f"at {len(hit)} of {len(flags_per_point)} points ({what} {min(hit):.4g}-{max(hit):.4g} deg)")
+
+
+def sweep_angle_headline(r: dict[str, Any]) -> dict[str, Any]:
+    """Headline items of ``sweep-angle``: per preload, the paper's nondimensional optimum, labelled as such, and
+    the dimensional torque and stiffness beside it (at the nominal angle, at that optimum, along the range)."""
+    betas = np.asarray(r["contact_angle_deg"], dtype=float)
+    nominal = float(r["nominal_contact_angle_deg"])
+    free = r["contact_angle"] == "free"
+    items: list[tuple[str, str]] = []
+    notes: list[str] = []
+    on_range = betas[0] <= nominal <= betas[-1]
+    for c in r["curves"]:
+        m = c["minimum"]
+        t = np.asarray(c["torque_Nm"], dtype=float)
+        k = np.asarray(c["axial_stiffness_N_per_m"], dtype=float) * 1e-6
+        at = f"at {c['axial_preload_N']:.4g} N" + (f" ({c['preload_scale']:g}x)" if len(r["curves"]) > 1 else "")
+        edge = "" if m["interior"] else " (range edge)"
+        items.append((f"axial preload", f"{c['axial_preload_N']:.4g} N ({c['preload_scale']:g} x the joint's)"))
+        items.append(("nondimensional optimum",
+                      f"{'free ' if free else ''}beta {m['contact_angle_deg']:.2f} deg{edge} minimises T/(n_b P r_b) "
+                      f"= {m['nondimensional_torque']:.4e}; there T = {m['torque_Nm']:.4e} N*m, pair K_a "
+                      f"{_g(m['pair_axial_stiffness_N_per_um'])} N/um"))
+        finite = np.isfinite(t)
+        if on_range:
+            tn = float(np.interp(nominal, betas[finite], t[finite]))
+            kn = float(np.interp(nominal, betas[np.isfinite(k)], k[np.isfinite(k)]))
+            ratio = m["torque_Nm"] / tn if tn > 0 else math.nan
+            items.append((f"nominal beta {nominal:g} deg",
+                          f"T = {tn:.4e} N*m, pair K_a {_g(kn)} N/um; the nondimensional optimum has "
+                          f"{ratio:.3g} x this torque and {_g(m['pair_axial_stiffness_N_per_um'] / kn, 3)} x "
+                          f"this stiffness"))
+        if finite.sum() >= 2:
+            tf = t[finite]
+            trend = ("falls monotonically with beta" if np.all(np.diff(tf) < 0) else
+                     "rises monotonically with beta" if np.all(np.diff(tf) > 0) else
+                     f"is least at beta {betas[finite][int(np.argmin(tf))]:.4g} deg")
+            items.append(("dimensional torque", f"{trend} at fixed preload: {tf[0]:.4e} N*m at "
+                          f"{betas[finite][0]:.4g} deg, {tf[-1]:.4e} N*m at {betas[finite][-1]:.4g} deg"))
+        where = _saturated_where(betas, c.get("flags") or [])
+        if where:
+            notes.append(saturation_note(1.0, where + (f" {at}" if len(r["curves"]) > 1 else "")))
+    return {"items": items, "notes": notes}

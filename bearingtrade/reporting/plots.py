@@ -85,6 +85,30 @@ def _residuals(error_model: str, measured, predicted, sigma=None):
     return res * 1e3, "predicted - measured [mN*m]"
 
 
+SATURATED_LABEL = "eps >= 0.5: whole contact slips, conformity term = 0"
+
+
+def shade_saturated(ax, x, flags_per_point, color="0.5", label: str | None = SATURATED_LABEL) -> bool:
+    """Shade the runs of ``x`` whose points carry the ``saturated_spin`` flag (the regime limit of the strip
+    theory, where the conformity term is exactly 0); label the first run. Returns whether anything was shaded."""
+    x = np.asarray(x, dtype=float)
+    hit = np.array(["saturated_spin" in (f or []) for f in flags_per_point], dtype=bool)
+    if not hit.any():
+        return False
+    edges = np.diff(np.concatenate([[0], hit.astype(int), [0]]))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    for n, (a, b) in enumerate(zip(starts, ends)):
+        lo = x[a] if a == 0 else 0.5 * (x[a - 1] + x[a])
+        hi = x[b] if b == x.size - 1 else 0.5 * (x[b] + x[b + 1])
+        ax.axvspan(lo, hi, color=color, alpha=0.12, lw=0, label=label if n == 0 else None)
+    return True
+
+
+def _markers(n: int) -> str:
+    """Markers on a curve of few points (<= 20): each computed point is seen."""
+    return "o" if n <= 20 else ""
+
+
 def plot_sweep_angle(report: dict[str, Any], path) -> Path:
     plt = _plt()
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.4))
@@ -95,20 +119,40 @@ def plot_sweep_angle(report: dict[str, Any], path) -> Path:
         ax1.plot(beta, np.asarray(c["nondimensional_torque"], dtype=float) * 1e3, color=col, label=lab)
         m = c["minimum"]
         ax1.plot(m["contact_angle_deg"], m["nondimensional_torque"] * 1e3, "o", color=col, ms=7, mec="k")
-        ax1.annotate(f"min {m['contact_angle_deg']:.2f} deg", (m["contact_angle_deg"], m["nondimensional_torque"] * 1e3),
+        ax1.annotate(f"nondim. min {m['contact_angle_deg']:.2f} deg",
+                     (m["contact_angle_deg"], m["nondimensional_torque"] * 1e3),
                      textcoords="offset points", xytext=(6, 6), fontsize=8, color=col)
-        ax2.semilogy(beta, np.asarray(c["torque_Nm"], dtype=float) * 1e3, color=col, label=lab)
+        ax2.semilogy(beta, np.asarray(c["torque_Nm"], dtype=float) * 1e3, color=col, marker=_markers(beta.size),
+                     ms=3, label=lab)
+    if len(report["curves"]) == 1:
+        for ax in (ax1, ax2):
+            shade_saturated(ax, beta, report["curves"][0].get("flags") or [], label=SATURATED_LABEL if ax is ax1 else None)
+    else:  # several curves saturate at different angles: their saturated part is drawn dotted
+        labelled = False
+        for col, c in zip(colors, report["curves"]):
+            hit = np.array(["saturated_spin" in (f or []) for f in c.get("flags") or []], dtype=bool)
+            if hit.size != beta.size or not hit.any():
+                continue
+            for ax, y in ((ax1, np.asarray(c["nondimensional_torque"], dtype=float) * 1e3),
+                          (ax2, np.asarray(c["torque_Nm"], dtype=float) * 1e3)):
+                ax.plot(beta[hit], y[hit], ls=":", lw=4, color=col, alpha=0.6,
+                        label=f"dotted: {SATURATED_LABEL}" if ax is ax1 and not labelled else None)
+            labelled = True
     nom = report["nominal_contact_angle_deg"]
     for ax in (ax1, ax2):
         ax.axvline(nom, color="0.4", ls="--", lw=1)
         ax.set_xlabel("contact angle beta [deg]")
-    ax1.text(nom, ax1.get_ylim()[1], f" nominal {nom:g} deg", va="top", fontsize=8, color="0.3")
+    ax1.text(nom, ax1.get_ylim()[0], f" nominal {nom:g} deg", va="bottom", fontsize=8, color="0.3")
     ax1.set_ylabel("nondimensional torque T/(n_b P r_b)  [x1e-3]")
-    ax1.set_title("Objective (Fig. 10): minimum marked")
-    ax1.legend(fontsize=8)
+    ax1.set_title("Paper's nondimensional objective (Fig. 10): its minimum marked", fontsize=10)
+    ax1.legend(fontsize=8, loc="best")
     ax2.set_ylabel("torque T [mN*m]")
     _ozin_axis(ax2)
-    ax2.set_title("Dimensional torque at fixed preload (no interior minimum)")
+    falls = all(np.all(np.diff(np.asarray(c["torque_Nm"], dtype=float)[np.isfinite(np.asarray(c["torque_Nm"],
+                                                                                          dtype=float))]) < 0)
+                for c in report["curves"])
+    ax2.set_title("Dimensional torque at fixed preload" + (": falls monotonically with beta" if falls else ""),
+                  fontsize=10)
     fig.suptitle(f"{report['joint']}: friction torque vs contact angle", fontweight="bold")
     return _save(fig, path)
 
@@ -119,16 +163,18 @@ def plot_sweep_preload(report: dict[str, Any], path) -> Path:
     f = np.asarray(report["axial_preload_N"], dtype=float)
     comps = report["components_Nm"]
     ax1.stackplot(f, *[np.asarray(v) * 1e3 for v in comps.values()], labels=list(comps), alpha=0.55)
-    ax1.plot(f, np.asarray(report["torque_Nm"]) * 1e3, "k-", lw=1.6, label="total")
+    ax1.plot(f, np.asarray(report["torque_Nm"]) * 1e3, "k-", marker=_markers(f.size), ms=4, lw=1.6, label="total")
+    for ax in (ax1, ax2):
+        shade_saturated(ax, f, report.get("flags") or [], label=SATURATED_LABEL if ax is ax1 else None)
     nom = report["nominal_axial_preload_N"]
     ax1.axvline(nom, color="0.4", ls="--", lw=1)
-    ax1.text(nom, ax1.get_ylim()[1] * 0.97, f" nominal {nom:g} N", va="top", fontsize=8, color="0.3")
+    ax1.text(nom, ax1.get_ylim()[0], f" nominal {nom:g} N", va="bottom", fontsize=8, color="0.3")
     ax1.set_xlabel("axial preload F_a [N]")
     ax1.set_ylabel("torque T [mN*m]")
     _ozin_axis(ax1)
     ax1.set_title("Torque and its components (Fig. 11)")
     ax1.legend(loc="upper left", fontsize=8)
-    ax2.plot(f, np.asarray(report["nondimensional_torque"]) * 1e3, "C3-")
+    ax2.plot(f, np.asarray(report["nondimensional_torque"]) * 1e3, "C3-", marker=_markers(f.size), ms=4)
     ax2.set_xlabel("axial preload F_a [N]")
     ax2.set_ylabel("nondimensional torque T/(n_b P r_b)  [x1e-3]")
     ax2.set_title("Nondimensional torque")
