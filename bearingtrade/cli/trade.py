@@ -236,7 +236,7 @@ def sweep_preload(config: ConfigArg = None,
                   values: Annotated[Optional[str], typer.Option(help="Explicit preloads [N], comma-separated "
                                                                      "(instead of --from/--to/--steps).")] = None,
                   png: PngOpt = None, csv: CsvOpt = None, json_out: JsonOpt = False, plugin: PluginOpt = None,
-                  set_: SetOpt = None) -> None:
+                  set_: SetOpt = None, detail: DetailOpt = False) -> None:
     """Torque against axial preload (Fig. 11), with its components and log-slope."""
     from ..io.outputs import write_csv
     from ..reporting import plots
@@ -258,6 +258,14 @@ def sweep_preload(config: ConfigArg = None,
                                                                               comments=csv_identity(r)),
                png=outs["--png"], plot=plots.plot_sweep_preload):
         return
+    from ..reporting.headlines import sweep_preload_headline
+    con = console()
+    h = sweep_preload_headline(r)
+    headline(con, f"{r['joint']}: torque vs axial preload ({len(preloads)} preloads)", h["items"], h["notes"])
+    if not detail:
+        detail_hint(con, "the table of every preload (components, log-slope, p0, K_a, flags)")
+        said_written(con, plot=outs["--png"], CSV=outs["--csv"])
+        return
     comps = list(r["components_Nm"])
     flagged = any(r["flags"])
     free = r["contact_angle"] == "free"
@@ -269,7 +277,6 @@ def sweep_preload(config: ConfigArg = None,
              sig(float(r["axial_stiffness_N_per_m"][i]) * 1e-6)]
             + ([", ".join(r["violates"][i]) or "none"] if limited else [])
             + ([_flag_text(r["flags"][i])] if flagged else []) for i, f in enumerate(preloads)]
-    con = console()
     show(con, f"{r['joint']}: torque vs axial preload",
          [Column("preload", "N", key=True), Column("torque", "N*m"), Column("torque", "oz-in"), Column("T/(n_b P r_b)"),
           *[Column(c, "N*m") for c in comps], Column("d ln T/d ln F"),
@@ -298,7 +305,8 @@ def optimize_beta(config: ConfigArg = None,
                                                                 "angle (first preload scale; and the preload when the "
                                                                 "objective sets it) to this TOML.")] = None,
                   force: Annotated[bool, typer.Option("--force", help="Allow --write onto the input file.")] = False,
-                  json_out: JsonOpt = False, plugin: PluginOpt = None, set_: SetOpt = None) -> None:
+                  json_out: JsonOpt = False, plugin: PluginOpt = None, set_: SetOpt = None,
+                  detail: DetailOpt = False) -> None:
     """The contact angle that minimises an objective (default the paper's T/(n_b P r_b)), subject to [limits]."""
     from ..reporting.reports import optimize_report
     from ..studies.constrained import OBJECTIVES
@@ -338,6 +346,23 @@ def optimize_beta(config: ConfigArg = None,
         r["written_inputs"] = changes
     if deliver(r, json_out):
         return
+    from ..reporting.headlines import optimize_headline
+    con = console()
+    h = optimize_headline(r)
+    headline(con, f"{r['joint']}: contact angle minimising {objective}", h["items"], h["notes"])
+    for o in r["optima"]:
+        for note in o.get("notes", []):
+            say(con, note, "yellow")
+    if r["limits"] is not None:
+        m = first.get("margins") or {}
+        if m:
+            say(con, "margins at the optimum: " + ", ".join(f"{k} {100 * v:+.1f} %" for k, v in m.items()), "dim")
+    if write:
+        said_written(con, joint=write)
+        say(con, ", ".join(f"{k} = {v:.6g}" for k, v in r["written_inputs"].items()) + " in the written joint")
+    if not detail:
+        detail_hint(con, "the table of every optimum (where, active limit, p0, K_a) and the objective in full")
+        return
     free = r["contact_angle"] == "free"
     rows = []
     for o in r["optima"]:
@@ -354,11 +379,10 @@ def optimize_beta(config: ConfigArg = None,
                      if d else "-", sig(d.get("pair_axial_stiffness_N_per_um")) if d else "-",
                      f"{o['nominal_contact_angle_deg']:g}",
                      f"{o['nominal_above_optimum_pct']:+.1f} %" if "nominal_above_optimum_pct" in o else "-"])
-    con = console()
     what = "T/(n_b P r_b)" if objective == "nondimensional" else "T [N*m]"
     show(con, f"{r['joint']}: optimum contact angle ({objective})",
          [Column("preload (nominal)", "N", key=True), Column("preload at optimum", "N"),
-          Column("optimum free beta" if free else "optimum beta", "deg"),
+          Column(f"{objective} optimum free beta" if free else f"{objective} optimum beta", "deg"),
           *([Column("operating beta", "deg")] if free else []), Column(f"min {what}"),
           Column("T at optimum", "N*m"), Column("where", numeric=False), Column("active limit", numeric=False),
           Column("p0", "GPa"), Column("pair K_a", "N/um"), Column("nominal beta", "deg"),
@@ -366,16 +390,6 @@ def optimize_beta(config: ConfigArg = None,
     say(con, f"minimised: {r['objective']}", "dim")
     if first.get("target") is not None:
         say(con, f"held at {sig(first['target'], 5)} {first['target_unit']} ({first['target_source']})", "dim")
-    for o in r["optima"]:
-        for note in o.get("notes", []):
-            say(con, note, "yellow")
-    if r["limits"] is not None:
-        m = first.get("margins") or {}
-        if m:
-            say(con, "margins at the optimum: " + ", ".join(f"{k} {100 * v:+.1f} %" for k, v in m.items()), "dim")
-    if write:
-        said_written(con, joint=write)
-        say(con, ", ".join(f"{k} = {v:.6g}" for k, v in r["written_inputs"].items()) + " in the written joint")
 
 
 # ----------------------------------------------------------------------------- breakaway
@@ -424,27 +438,42 @@ def breakaway(config: ConfigArg = None,
 @guarded
 def torque_map(config: ConfigArg = None,
                beta: Annotated[str, typer.Option("--beta", help="Contact angles FROM:TO:N [deg].")] = "5:45:161",
-               preload: Annotated[str, typer.Option("--preload", help="Axial preloads FROM:TO:N [N].")] = "20:440:85",
+               preload: Annotated[Optional[str], typer.Option("--preload", help="Axial preloads FROM:TO:N [N] "
+                                                              "(default: F/4 to 4F, 81 points, centred on the "
+                                                              "joint's own preload F).",
+                                                              show_default=False)] = None,
                png: PngOpt = None, csv: CsvOpt = None, json_out: JsonOpt = False, plugin: PluginOpt = None,
-               set_: SetOpt = None) -> None:
+               set_: SetOpt = None, detail: DetailOpt = False) -> None:
     """Dense torque map over contact angle x preload, with the minimum-friction angle traced at each preload."""
     from ..io.outputs import write_csv_blocks
     from ..reporting import plots_design
     from ..reporting.reports import csv_identity, map_csv_blocks, map_report, map_stream_keys, map_summary
     from ..spec import INPUTS
+    from ..reporting.headlines import default_preload_range, map_headline
     betas = parse_range(beta, "--beta", 0.0, 90.0)
-    loads = parse_range(preload, "--preload", 0.0, None)
-    INPUTS["axial_preload_N"].check(float(loads[-1]), "--preload ")
-    if betas.size * loads.size > MAX_MAP_POINTS:
-        raise typer.BadParameter(f"{betas.size} x {loads.size} points exceeds the cap of {MAX_MAP_POINTS:,}",
-                                 param_hint="--beta/--preload")
+    if preload is not None:
+        loads = parse_range(preload, "--preload", 0.0, None)
+        INPUTS["axial_preload_N"].check(float(loads[-1]), "--preload ")
+        if betas.size * loads.size > MAX_MAP_POINTS:
+            raise typer.BadParameter(f"{betas.size} x {loads.size} points exceeds the cap of {MAX_MAP_POINTS:,}",
+                                     param_hint="--beta/--preload")
     joint = load(config, plugin, set_)
+    if preload is None:
+        loads = parse_range(default_preload_range(float(joint.inputs["axial_preload_N"])), "--preload", 0.0, None)
     outs = check({"--png": png, "--csv": csv}, [config], joint, plots=["--png"], json_out=json_out)
     r = map_report(joint, betas, loads)
     show_warnings(r["warnings"])
     if deliver(r, json_out, csv=outs["--csv"],
                write_csv=lambda path: write_csv_blocks(path, *map_csv_blocks(r), comments=csv_identity(r)),
                png=outs["--png"], plot=plots_design.plot_design_map, stream_keys=map_stream_keys(r)):
+        return
+    con = console()
+    h = map_headline(r)
+    headline(con, f"{r['joint']}: torque map over contact angle x preload", h["items"], h["notes"])
+    if not detail:
+        detail_hint(con, "the table of 9 preloads across the map (nondimensional optimum, torque, p0 and K_a at the "
+                         "nominal angle)")
+        said_written(con, plot=outs["--png"], CSV=outs["--csv"])
         return
     limited = "feasible" in r
     rows = [[sig(row["axial_preload_N"]), f"{row['optimum_angle_deg']:.2f}" if row["optimum_angle_deg"] is not None
@@ -455,10 +484,11 @@ def torque_map(config: ConfigArg = None,
             + ([f"{row['constrained_optimum_angle_deg']:.2f}" if row["constrained_optimum_angle_deg"] is not None
                 else "none feasible", row["active_constraint"] or "none"] if limited else [])
             for row in map_summary(r)]
-    con = console()
     angle = "free beta" if r["contact_angle"] == "free" else "beta"
-    show(con, f"{r['joint']}: {betas.size} x {loads.size} torque map; optimum = min of T/(n_b P r_b) at each preload",
-         [Column("preload", "N", key=True), Column(f"optimum {angle}", "deg"), Column("T/(n_b P r_b) at optimum"),
+    show(con, f"{r['joint']}: {betas.size} x {loads.size} torque map; nondimensional optimum = min of T/(n_b P r_b) "
+              f"at each preload",
+         [Column("preload", "N", key=True), Column(f"nondim. optimum {angle}", "deg"),
+          Column("T/(n_b P r_b) at optimum"),
           Column(f"T/(n_b P r_b) at nominal {angle}"), Column(f"T at nominal {angle}", "N*m"),
           Column("p0 at nominal", "GPa"), Column("pair K_a at nominal", "N/um")]
          + ([Column(f"feasible optimum {angle}", "deg"), Column("bounded by", numeric=False)] if limited else []), rows)
@@ -467,10 +497,6 @@ def torque_map(config: ConfigArg = None,
             "dim")
         best = r.get("least_torque_optimum")
         if best and best["contact_angle_deg"] is not None:
-            say(con, f"least torque meeting [limits] on this angle range: {best['torque_Nm']:.4e} N*m at "
-                     f"{best['contact_angle_deg']:.2f} deg and {best['axial_preload_N']:.4g} N (preload set by "
-                     f"{best['preload_set_by']}; active: {', '.join(best['active_constraints']) or 'none'}); "
-                     f"optimize-beta --objective least-torque gives it with its margins")
-        elif best:
-            say(con, "no point of this map meets every [limits] check", "yellow")
+            say(con, f"least torque meeting [limits]: preload set by {best['preload_set_by']}; optimize-beta "
+                     f"--objective least-torque gives it with its margins", "dim")
     said_written(con, plot=outs["--png"], CSV=outs["--csv"])

@@ -119,7 +119,8 @@ def _saturated_where(betas, flags_per_point, what: str = "beta") -> str | None:
     hit = [float(b) for b, f in zip(betas, flags_per_point) if "saturated_spin" in (f or [])]
     if not hit:
         return None
-    return (f"at {len(hit)} of {len(flags_per_point)} points ({what} {min(hit):.4g}-{max(hit):.4g} deg)")
+    span = f"{min(hit):.4g}" if min(hit) == max(hit) else f"{min(hit):.4g}-{max(hit):.4g}"
+    return f"at {len(hit)} of {len(flags_per_point)} points ({what} {span} deg)"
 
 
 def sweep_angle_headline(r: dict[str, Any]) -> dict[str, Any]:
@@ -162,3 +163,127 @@ def sweep_angle_headline(r: dict[str, Any]) -> dict[str, Any]:
         if where:
             notes.append(saturation_note(1.0, where + (f" {at}" if len(r["curves"]) > 1 else "")))
     return {"items": items, "notes": notes}
+
+
+def sweep_preload_headline(r: dict[str, Any]) -> dict[str, Any]:
+    """Headline items of ``sweep-preload``: the torque at the ends and at the joint's preload, its log-slope,
+    the contact stress and stiffness ranges, the saturated-spin regime."""
+    f = np.asarray(r["axial_preload_N"], dtype=float)
+    t = np.asarray(r["torque_Nm"], dtype=float)
+    ok = np.isfinite(t)
+    items: list[tuple[str, str]] = []
+    if ok.any():
+        items.append(("torque", f"{t[ok][0]:.4e} N*m at {f[ok][0]:.4g} N to {t[ok][-1]:.4e} N*m at "
+                                f"{f[ok][-1]:.4g} N"))
+    nom = float(r["nominal_axial_preload_N"])
+    exact = np.isclose(f, nom, rtol=1e-12, atol=0.0) & ok
+    if exact.any():          # only a computed point: an interpolated torque would look exact and is not
+        items.append((f"at the joint's {nom:.4g} N", fmt_torque(float(t[exact][0]))))
+    slope = np.asarray(r["log_slope"], dtype=float)
+    if np.isfinite(slope).any():
+        lo, hi = np.nanmin(slope), np.nanmax(slope)
+        items.append(("d ln T / d ln F", f"{lo:.3g}" + (f" to {hi:.3g}" if hi - lo >= 0.005 else "")
+                      + " (T grows about as F^slope)"))
+    p0 = np.maximum(np.asarray(r["peak_pressure_inner_Pa"], dtype=float),
+                    np.asarray(r["peak_pressure_outer_Pa"], dtype=float)) / 1e9
+    k = np.asarray(r["axial_stiffness_N_per_m"], dtype=float) * 1e-6
+    if np.isfinite(p0).any():
+        items.append(("peak contact stress", f"p0 {np.nanmin(p0):.4g} to {np.nanmax(p0):.4g} GPa (exact Hertz)"))
+    if np.isfinite(k).any():
+        items.append(("pair stiffness", f"axial {np.nanmin(k):.4g} to {np.nanmax(k):.4g} N/um"))
+    if "violates" in r:
+        bad = [float(x) for x, v in zip(f, r["violates"]) if v]
+        items.append(("[limits]", "every preload passes" if not bad else
+                      f"{len(bad)} of {f.size} preloads fail a check ({min(bad):.4g}-{max(bad):.4g} N)"))
+    notes = []
+    where = _saturated_where(f, r.get("flags") or [], "preload")
+    if where:
+        notes.append(saturation_note(1.0, where.replace(" deg)", " N)")))
+    return {"items": items, "notes": notes}
+
+
+def optimize_headline(r: dict[str, Any]) -> dict[str, Any]:
+    """Headline items of ``optimize-beta``: each optimum named by its objective, with the dimensional torque there
+    and at the nominal angle."""
+    name = r["objective_name"]
+    objective = ("T/(n_b P r_b) at fixed preload (the paper's nondimensional objective)" if name == "nondimensional"
+                 else r["objective"])
+    items: list[tuple[str, str]] = [("minimised", objective)]
+    several = len(r["optima"]) > 1
+    for o in r["optima"]:
+        lab = f"at {o['nominal_axial_preload_N']:.4g} N" + (f" ({o['preload_scale']:g}x)" if several else "")
+        if o["contact_angle_deg"] is None:
+            items.append((lab, f"{name} optimum: none, no angle meets every [limits] check"))
+            continue
+        d = o.get("design") or {}
+        p0 = max(d.get("peak_pressure_inner_Pa") or 0.0, d.get("peak_pressure_outer_Pa") or 0.0)
+        where = o.get("where", "interior")
+        active = ", ".join(o.get("active_constraints") or [])
+        text = (f"{name} optimum beta {o['contact_angle_deg']:.2f} deg" + ("" if where == "interior" else f" ({where})")
+                + (f", bounded by {active}" if active else "")
+                + f": T = {o['torque_Nm']:.4e} N*m"
+                + (f" at {o['axial_preload_N']:.4g} N" if name != "nondimensional" else "")
+                + (f", p0 {p0 / 1e9:.4g} GPa" if p0 else "")
+                + (f", pair K_a {_g(d.get('pair_axial_stiffness_N_per_um'))} N/um" if d else ""))
+        if o.get("nominal_torque_Nm") is not None:
+            text += (f"; nominal beta {o['nominal_contact_angle_deg']:g} deg: T = {o['nominal_torque_Nm']:.4e} N*m"
+                     + (f" at {o['nominal_axial_preload_N']:.4g} N" if name != "nondimensional" else ""))
+        items.append((lab, text))
+    return {"items": items, "notes": []}
+
+
+def map_headline(r: dict[str, Any]) -> dict[str, Any]:
+    """Headline items of ``map``: the paper's nondimensional optimum at the joint's preload, labelled as such, the
+    dimensional torque beside it, the ridge's course, the saturated-spin region."""
+    betas = np.asarray(r["contact_angle_deg"], dtype=float)
+    loads = np.asarray(r["axial_preload_N"], dtype=float)
+    t = np.asarray(r["torque_Nm"], dtype=float)
+    ridge = np.asarray(r["optimum_angle_deg"], dtype=float)
+    nb, nf = float(r["nominal_contact_angle_deg"]), float(r["nominal_axial_preload_N"])
+    items: list[tuple[str, str]] = [("grid", f"beta {betas[0]:.4g}-{betas[-1]:.4g} deg ({betas.size}) x preload "
+                                             f"{loads[0]:.4g}-{loads[-1]:.4g} N ({loads.size})")]
+    i = int(np.argmin(np.abs(loads - nf)))
+    at = f"at {loads[i]:.4g} N" + ("" if np.isclose(loads[i], nf) else f" (nearest the joint's {nf:.4g} N)")
+    row = t[i]
+    ok = np.isfinite(row)
+    if np.isfinite(ridge[i]) and ok.sum() >= 2:
+        t_opt = float(np.interp(ridge[i], betas[ok], row[ok]))
+        text = f"beta {ridge[i]:.2f} deg minimises T/(n_b P r_b) {at}; T there {t_opt:.4e} N*m"
+        if betas[0] <= nb <= betas[-1]:
+            text += f", at the nominal {nb:g} deg {float(np.interp(nb, betas[ok], row[ok])):.4e} N*m"
+        items.append(("nondimensional optimum", text))
+    elif not np.isfinite(ridge[i]):
+        items.append(("nondimensional optimum", f"on the range edge {at}: widen --beta"))
+    falls = [bool(np.all(np.diff(tr[np.isfinite(tr)]) < 0)) for tr in t]
+    items.append(("dimensional torque", "at fixed preload falls monotonically with beta at every preload"
+                  if all(falls) else f"at fixed preload falls monotonically with beta at {sum(falls)} of "
+                                     f"{len(falls)} preloads"))
+    fin = np.isfinite(ridge)
+    if fin.sum() >= 2:
+        items.append(("ridge (nondim. optimum)", f"{ridge[fin][0]:.2f} deg at {loads[fin][0]:.4g} N to "
+                                                 f"{ridge[fin][-1]:.2f} deg at {loads[fin][-1]:.4g} N"))
+    best = r.get("least_torque_optimum")
+    if best and best.get("contact_angle_deg") is not None:
+        items.append(("least torque meeting [limits]",
+                      f"{best['torque_Nm']:.4e} N*m at {best['contact_angle_deg']:.2f} deg and "
+                      f"{best['axial_preload_N']:.4g} N (active: {', '.join(best['active_constraints']) or 'none'})"))
+    elif best:
+        items.append(("least torque meeting [limits]", "none: no point of this map meets every check"))
+    notes = []
+    bit = (r.get("flag_bits") or {}).get("saturated_spin")
+    flags = np.asarray(r.get("flags", np.zeros_like(t)), dtype=int)
+    if bit:
+        sat = (flags & bit) > 0
+        if sat.any():
+            notes.append(saturation_note(1.0, f"at {int(sat.sum())} of {sat.size} points (hatched on the plot)"))
+    return {"items": items, "notes": notes}
+
+
+def default_preload_range(preload_N: float, points: int = 81) -> str:
+    """The ``map`` default preload range, FROM:TO:N, centred (geometrically) on the joint's own preload.
+
+    The paper's 20-440 N spans a factor of 22 around the Table 1 hinge's 110 N; a range centred on a
+    linear axis with such a span would reach below zero, so the centre is geometric: F/4 to 4 F. With 81
+    points (80 steps) the joint's own preload is a grid point (the 17th).
+    """
+    return f"{preload_N / 4:.6g}:{preload_N * 4:.6g}:{points}"

@@ -221,13 +221,19 @@ def draw_map(fig, ax, report: dict[str, Any]) -> None:
     cb.ax.minorticks_off()
     cb.set_label("friction torque T (white contours: the same round values)")
     ridge = np.asarray(report["optimum_angle_deg"], dtype=float)
-    ax.plot(ridge, load, "r-", lw=2.2, label="minimum of T/(n_b P r_b) at each preload")
+    ax.plot(ridge, load, "r-", lw=2.2, label="nondimensional optimum (min T/(n_b P r_b)) at each preload")
     nb, nf = report["nominal_contact_angle_deg"], report["nominal_axial_preload_N"]
     ax.plot(nb, nf, "w*", ms=14, mec="k", label=f"nominal design ({nb:g} deg, {nf:g} N)")
     flags = np.asarray(report.get("flags", np.zeros_like(t)), dtype=int)
-    if np.any(flags):
-        ax.contourf(beta, load, (flags > 0).astype(float), levels=[0.5, 1.5], colors="none", hatches=["///"])
-        ax.plot([], [], " ", label="hatched: an assumption is stretched (see the warnings)")
+    bits = report.get("flag_bits") or {}
+    sat = bits.get("saturated_spin", 0)
+    marks = [("saturated_spin", "xx", "cross-hatched", SATURATED_LABEL),
+             (None, "///", "hatched", "another assumption is stretched (see the warnings)")]
+    for code, hatch, word, text in marks:
+        region = (flags & sat) > 0 if code else (flags & ~sat) > 0
+        if np.any(region):
+            ax.contourf(beta, load, region.astype(float), levels=[0.5, 1.5], colors="none", hatches=[hatch])
+            ax.fill_between([], [], facecolor="none", hatch=hatch, edgecolor="k", label=f"{word}: {text}")
     ax.set_xlabel("contact angle beta [deg]")
     ax.set_ylabel("axial preload F_a [N]")
     ax.set_title(f"{report['joint']}: friction torque over contact angle and preload", fontweight="bold")

@@ -97,14 +97,19 @@ def plot_design_map(report: dict[str, Any], path) -> Path:
                                linestyles=styles[i % len(styles)])
                     ax.plot([], [], styles[i % len(styles)], color=f"C{(i + 4) % 10}", label=f"edge of {name}")
         ridge = np.asarray(report["constrained_optimum_angle_deg"], dtype=float)
-        ax.plot(ridge, load, "m-", lw=2.0, label="minimum of T/(n_b P r_b) among the feasible angles")
+        free_ridge = np.asarray(report["optimum_angle_deg"], dtype=float)
+        # drawn (and listed) only where it leaves the free ridge: elsewhere it would hide under the red line
+        apart = ~np.isclose(ridge, free_ridge, rtol=0, atol=1e-6, equal_nan=True)
+        if np.any(apart & np.isfinite(ridge)):
+            shown = np.where(apart | np.roll(apart, 1) | np.roll(apart, -1), ridge, np.nan)
+            ax.plot(shown, load, "m-", lw=2.0, label="feasible min of T/(n_b P r_b) (where off the red line)")
         title += "; faded: violates [limits]"
         best = report.get("least_torque_optimum")
         if best and best.get("contact_angle_deg") is not None:
             active = ", ".join(best["active_constraints"]) or "none"
             ax.plot(best["contact_angle_deg"], best["axial_preload_N"], "D", color="magenta", mec="k", ms=9,
                     label=f"least torque meeting [limits]: {best['contact_angle_deg']:.2f} deg, "
-                          f"{best['axial_preload_N']:.4g} N (active: {active})")
+                          f"{best['axial_preload_N']:.4g} N\n(active: {active})")
     if report.get("contact_angle") == "free":
         ax.set_xlabel("free (unloaded) contact angle beta_f [deg]")
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=2, fontsize=7, framealpha=0.9)
