@@ -11,8 +11,9 @@ from typing import Annotated, Optional
 
 import typer
 
-from .common import (ConfigArg, CsvOpt, JsonOpt, PluginOpt, PngOpt, SetOpt, app, check, console, deliver, guarded,
-                     load, parse_floats, said_written, say, sci, show, show_warnings, sig)
+from .common import (ConfigArg, CsvOpt, DetailOpt, JsonOpt, PluginOpt, PngOpt, SetOpt, app, bullets, check, console,
+                     deliver, detail_hint, guarded, headline, load, parse_floats, said_written, say, sci, sentences,
+                     show, show_warnings, sig)
 from .render import Column
 
 #: Exit status of ``margin --require`` when TM < 0 (0 success, 1 internal error, 2 bad input are taken).
@@ -210,7 +211,8 @@ def margin(config: ConfigArg = None,
            method: MethodOpt = "sobol", seed: SeedOpt = 0,
            require: Annotated[bool, typer.Option("--require", help=f"Exit with status {EXIT_MARGIN_FAILED} when the "
                                                  f"minimum torque margin is below 0, or the draws cannot show it is not (for CI).")] = False,
-           png: PngOpt = None, json_out: JsonOpt = False, plugin: PluginOpt = None, set_: SetOpt = None) -> None:
+           png: PngOpt = None, json_out: JsonOpt = False, plugin: PluginOpt = None, set_: SetOpt = None,
+           detail: DetailOpt = False) -> None:
     """NASA-STD-5017B torque margin over the travel of the [drive] table, friction at a percentile.
 
     TM = T_avail / (sum FS_f T_f + sum FS_v T_v + sum FS_a T_a) - 1, required TM >= 0; the bearing
@@ -226,15 +228,32 @@ def margin(config: ConfigArg = None,
     r = margin_report(joint, percentile, draws, method, seed)
     show_warnings(r["warnings"])
     if not deliver(r, json_out, png=outs["--png"], plot=plots_studies.plot_margin):
-        _print_margin(r, outs["--png"])
+        _print_margin(r, outs["--png"], detail)
     if require and r["passed"] is not True:  # a margin the sampling cannot show to pass fails --require too
         raise typer.Exit(EXIT_MARGIN_FAILED)
 
 
-def _print_margin(r: dict, png) -> None:
+def _print_margin(r: dict, png, detail: bool = False) -> None:
+    from ..reporting.headlines import margin_is_flat, margin_where
     con = console()
     m = r["margin"]
     b = r["bearing"]
+    flat = margin_is_flat(m["margin"])
+    word = "meets" if r["passed"] else "FAILS" if r["passed"] is False else "cannot be shown to meet"
+    items = [("torque margin", f"TM {m['min_margin']:+.3f} {margin_where(r)}: {word} {r['requirement']}"),
+             ("TM" if flat else "TM there", f"{sci(m['available']['torque_Nm'])} / {sci(m['factored_total_Nm'])} N*m - 1 "
+                          f"(available / factored resistive)"),
+             ("bearing friction", f"{sci(b['torque_Nm'])} N*m ({b['basis']})")]
+    if r["min_margin_at_ci_high"] is not None:
+        items.append(("friction at its 95 % top", f"{sci(b['ci_Nm'][1])} N*m: TM {r['min_margin_at_ci_high']:+.3f}"))
+    headline(con, f"{r['joint']}: torque margin over the travel ({m['standard']})", items)
+    more = sentences(r["verdict"])[1:]      # the first sentence is the headline's torque margin line
+    if more:
+        bullets(con, "", more, "bold green" if r["passed"] else "bold red" if r["passed"] is False else "bold yellow")
+    if not detail:
+        detail_hint(con, "the torque table with its factors, the friction per temperature and the notes")
+        said_written(con, plot=png)
+        return
     if b["per_temperature"]:
         show(con, f"{r['joint']}: bearing friction at P{b['percentile']:.10g} over the temperature range",
              [Column("temperature", "degC", key=True), Column("friction", "N*m"), Column("95 % interval", "N*m"),
@@ -248,17 +267,14 @@ def _print_margin(r: dict, png) -> None:
         rows.append([row["name"], row["source"], f"{row['factor_symbol']} {row['factor']:.2f}", sci(row["torque_Nm"]),
                      sci(row["factored_Nm"])])
     rows.append(["sum, factored", "", "", "", sci(m["factored_total_Nm"])])
-    show(con, f"Torques at {m['angle_at_min_deg']:g} deg, where the margin is smallest over the travel",
+    title = ("Torques (the margin is the same over the whole travel)" if flat
+             else f"Torques at {m['angle_at_min_deg']:g} deg, where the margin is smallest over the travel")
+    show(con, title,
          [Column("torque", numeric=False, key=True), Column("source", numeric=False), Column("factor", numeric=False),
           Column("torque", "N*m"), Column("factored", "N*m")], rows, styles=[None] * (len(rows) - 1) + ["bold"])
-    say(con, f"TM = {sci(m['available']['torque_Nm'])} / {sci(m['factored_total_Nm'])} - 1 = {m['min_margin']:+.3f} "
-             f"({m['standard']}); available torque: {m['available']['curve']} ({m['available']['source']})")
+    say(con, f"available torque: {m['available']['curve']} ({m['available']['source']})")
     for row in m["rows"]:
         for note in row["notes"]:
             say(con, f"{row['name']}: {note}")
-    if r["min_margin_at_ci_high"] is not None:
-        say(con, f"with the friction at the upper end of its 95 % interval ({sci(b['ci_Nm'][1])} N*m): "
-                 f"TM = {r['min_margin_at_ci_high']:+.3f}", "dim")
     _notes(con, r["notes"])
-    say(con, r["verdict"], "bold green" if r["passed"] else "bold red" if r["passed"] is False else "bold yellow")
     said_written(con, plot=png)

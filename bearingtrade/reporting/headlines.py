@@ -287,3 +287,17 @@ def default_preload_range(preload_N: float, points: int = 81) -> str:
     points (80 steps) the joint's own preload is a grid point (the 17th).
     """
     return f"{preload_N / 4:.6g}:{preload_N * 4:.6g}:{points}"
+
+
+def margin_is_flat(tm) -> bool:
+    """Is the torque margin the same over the whole travel (to 1e-9 of its size)? Then no angle is 'where it is
+    smallest', and none is named."""
+    tm = np.asarray(tm, dtype=float)
+    return bool(tm.size) and float(np.ptp(tm)) <= 1e-9 * max(1.0, float(np.max(np.abs(tm))))
+
+
+def margin_where(report: dict[str, Any]) -> str:
+    """``at 120 deg (minimum over the travel)``, or ``over the whole travel (flat)``."""
+    if margin_is_flat(report["margin"]["margin"]):
+        return "over the whole travel (flat: the same at every angle)"
+    return f"at {report['angle_at_min_deg']:g} deg (minimum over the travel)"

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..io.outputs import save_figure
+from .headlines import margin_is_flat
 from .plots import _plt
 
 
@@ -170,9 +171,17 @@ def plot_margin(report: dict[str, Any], path) -> Path:
     ax.fill_between(ang, res, avail, where=avail >= res, color="C2", alpha=0.12, interpolate=True)
     ax.fill_between(ang, res, avail, where=avail < res, color="C3", alpha=0.2, interpolate=True)
     i = int(np.argmin(tm))
-    ax.plot(ang[i], avail[i], "ko", ms=5)
-    ax.annotate(f"min TM {tm[i]:+.3f}\nat {ang[i]:g} deg", (ang[i], avail[i]), textcoords="offset points",
-                xytext=(-12, -22), ha="right", fontsize=8, bbox={"fc": "w", "ec": "0.6", "alpha": 0.9})
+    flat = margin_is_flat(tm)
+    # the box sits inside the axes, clear of its edges (no tick hidden); a flat margin marks no angle
+    box = {"fc": "w", "ec": "0.6", "alpha": 0.9}
+    if flat:
+        ax.text(0.5, 0.12, f"TM {tm[i]:+.3f} over the whole travel\n(flat: no angle is smallest)", ha="center",
+                transform=ax.transAxes, fontsize=8, bbox=box)
+    else:
+        ax.plot(ang[i], avail[i], "ko", ms=5)
+        ax.annotate(f"min TM {tm[i]:+.3f}\nat {ang[i]:g} deg", (ang[i], avail[i]), xytext=(0.5, 0.12),
+                    textcoords="axes fraction", ha="center", fontsize=8, bbox=box,
+                    arrowprops={"arrowstyle": "->", "color": "0.3"})
     ax.set_ylim(bottom=0)
     ax.set_xlabel("joint angle over the travel [deg]")
     ax.set_ylabel("torque [mN*m]")
@@ -181,7 +190,7 @@ def plot_margin(report: dict[str, Any], path) -> Path:
                  f"{bearing['factor']:.2f}", fontsize=9)
     ax.legend(fontsize=7, loc="best")
     ax = axes[1]
-    ax.plot(ang, tm, color="k", lw=2)
+    ax.plot(ang, tm, color="k", lw=2, label="torque margin TM" + (" (flat over the travel)" if flat else ""))
     ax.axhline(0, color="C3", lw=1.2, ls="--", label="requirement TM >= 0")
     ax.fill_between(ang, tm, 0, where=tm < 0, color="C3", alpha=0.2, interpolate=True)
     ax.set_xlabel("joint angle over the travel [deg]")
@@ -189,8 +198,9 @@ def plot_margin(report: dict[str, Any], path) -> Path:
     ax.set_title("TM = T_avail / (sum FS_f T_f + sum FS_v T_v + sum FS_a T_a) - 1", fontsize=9)
     ax.legend(fontsize=7, loc="best")
     word = "meets" if report["passed"] else "FAILS" if report["passed"] is False else "cannot be shown to meet"
-    fig.suptitle(f"{report['joint']}: minimum torque margin {report['min_margin']:+.3f} at "
-                 f"{report['angle_at_min_deg']:g} deg {word} TM >= 0 (NASA-STD-5017B)", fontweight="bold", color="k" if report["passed"] else "C3")
+    where = "over the whole travel" if flat else f"at {report['angle_at_min_deg']:g} deg"
+    fig.suptitle(f"{report['joint']}: {'torque' if flat else 'minimum torque'} margin {report['min_margin']:+.3f} "
+                 f"{where} {word} TM >= 0 (NASA-STD-5017B)", fontweight="bold", color="k" if report["passed"] else "C3")
     fig.text(0.01, 0.005, f"bearing friction: {report['bearing']['basis']}", fontsize=7, color="0.3", va="bottom")
     fig.tight_layout(rect=(0, 0.04, 1, 1))
     return _finish(fig, path)

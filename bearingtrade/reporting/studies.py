@@ -24,6 +24,7 @@ from ..studies import sensitivity as S
 from ..studies import uncertainty as U
 from ..studies.distributions import Distribution
 from ..studies.response import Check, inert_conditions, joint_response, study_items
+from .headlines import margin_is_flat
 from .reports import identity
 
 #: Default draws of ``uncertainty`` and ``margin``: P99.865 then rests on 44 draws beyond it.
@@ -430,8 +431,9 @@ def margin_report(joint: Joint, percentile: float = 99.865, n: int | None = None
                                                        or (at_hi is not None and at_hi < 0))
     passed = None if unsettled else result["passed"]
     word = "meets" if passed else "FAILS" if passed is False else "cannot be shown to meet"
-    verdict = (f"torque margin {result['min_margin']:+.3f} at {result['angle_at_min_deg']:g} deg (minimum over the "
-               f"travel), with the bearing friction at {worst['torque_Nm']:.4g} N*m ({basis}): "
+    where = ("over the whole travel (flat: the same at every angle)" if margin_is_flat(result["margin"]) else
+             f"at {result['angle_at_min_deg']:g} deg (minimum over the travel)")
+    verdict = (f"torque margin {result['min_margin']:+.3f} {where}, with the bearing friction at {worst['torque_Nm']:.4g} N*m ({basis}): "
                + word + f" TM >= 0 ({M.STANDARD})")
     if unsettled:
         verdict += (". The sampling does not settle it: " + (worst["flag"] or "the percentile's interval is open") +
