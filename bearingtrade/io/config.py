@@ -416,17 +416,24 @@ def apply_overrides(raw: dict[str, Any], overrides) -> tuple[dict[str, Any], fro
 
 
 def joint_to_toml(joint: Joint, out_path: str | Path | None = None) -> dict[str, Any]:
-    """The joint as a TOML document (plug-in paths made relative to ``out_path``'s folder)."""
+    """The joint as a TOML document (plug-in paths made relative to ``out_path``'s folder).
+
+    An input the joint took from the built-in default (:attr:`Joint.defaulted`) and still holds at that
+    value is not written: the written file then labels it ``default (Table 1)`` too, as its source did.
+    A default that was changed (fitted with ``--free``, or set by ``optimize-beta --write``) is written.
+    """
     doc: dict[str, Any] = {"joint": {"name": joint.name}}
     for key, spec in INPUTS.items():
         val = joint.inputs.get(key)
         if val is None:
             continue
+        if key in joint.defaulted and key in TABLE1 and val == TABLE1[key]:
+            continue  # a default stays a default: written, it would read back as configured (source "config")
         doc.setdefault(spec.section, {})[key] = int(val) if spec.integer else float(val)
     if joint.arrangement != "DB" or joint.inputs.get("bearing_spacing_m") is not None:
-        doc["bearing"]["arrangement"] = joint.arrangement
+        doc.setdefault("bearing", {})["arrangement"] = joint.arrangement
     if joint.grade is not None:
-        doc["material"]["grade"] = joint.grade
+        doc.setdefault("material", {})["grade"] = joint.grade
     doc["model"] = dict(joint.model_options)
     unc, ranged = study_config.uncertainty_to_toml(joint.uncertainty, joint.fit_record)
     if joint.limits is not None and not joint.limits.empty:
