@@ -13,8 +13,9 @@ from typing import Annotated, Optional
 
 import typer
 
-from .common import (ConfigArg, CsvOpt, DecimalOpt, DelimiterOpt, JsonOpt, PluginOpt, PngOpt, SetOpt, app, check,
-                     console, deliver, exclusive, guarded, load, said_written, say, sci, show, show_warnings, sig)
+from .common import (ConfigArg, CsvOpt, DecimalOpt, DelimiterOpt, DetailOpt, JsonOpt, PluginOpt, PngOpt, SetOpt, app,
+                     bullets, check, console, deliver, detail_hint, exclusive, guarded, headline, load, said_written,
+                     say, sci, sentences, show, show_warnings, sig)
 
 #: Generated motions: the largest |angle| and the smallest amplitude [deg] (1e-7 deg = 1.7 nrad).
 MAX_ANGLE_DEG = 1e6
@@ -57,7 +58,8 @@ def loop(config: ConfigReq, data: TraceArg, json_out: JsonOpt = False, png: PngO
          steady_fraction: Annotated[float, typer.Option("--steady-fraction", help="Part of a stroke's travel after "
                                                         "which its torque counts as steady.")] = 0.5,
          no_fit: Annotated[bool, typer.Option("--no-fit", help="Skip the free Dahl fit of the trace's own rest "
-                                              "slope and running torque.")] = False) -> None:
+                                              "slope and running torque.")] = False,
+         detail: DetailOpt = False) -> None:
     """A rig trace's hysteresis loop against the model's: steady torque each way, loop width, energy per cycle,
     torque noise, per stroke and against amplitude and speed (the model: the joint's steady torque, with Dahl
     pre-rolling from each reversal when the joint has the dahl effect)."""
@@ -87,20 +89,30 @@ def loop(config: ConfigReq, data: TraceArg, json_out: JsonOpt = False, png: PngO
         return
     con = console()
     k = r["kinematics"]
-    say(con, f"{r['joint']} vs {r['data']}: {r['samples']} samples over {sig(r['duration_s'])} s, {r['reversals']} "
-             f"reversals, {r['strokes_n']} strokes, {r['cycles_n']} complete cycles", "bold")
+    ms, mm = r["measured"], r["model_loop"]
+    a = r["agreement"]
+    color = {"agrees": "green", "differs": "red"}.get(a["kind"], "cyan")
+
+    def pair(key, unit):
+        return f"{_opt(ms[key])} measured, {_opt(mm[key])} model [{unit}]"
+    headline(con, f"{r['joint']} vs {r['data']}: hysteresis loop",
+             [("steady torque +/-", f"{_opt(ms['steady_positive_Nm'])} / {_opt(ms['steady_negative_Nm'])} measured, "
+                                    f"{_opt(mm['steady_positive_Nm'])} / {_opt(mm['steady_negative_Nm'])} model [N*m]"),
+              ("loop width", pair("loop_width_Nm", "N*m")),
+              ("energy per cycle", pair("energy_J", "J")),
+              ("torque noise", f"{_opt(ms['noise_Nm'])} N*m rms about the running torque"),
+              ("trace", f"{r['samples']} samples over {sig(r['duration_s'])} s, {r['reversals']} reversals, "
+                        f"{r['strokes_n']} strokes, {r['cycles_n']} complete cycles (medians over them)")])
+    bullets(con, "loop:", sentences(a["message"]), f"bold {color}")
+    if not detail:
+        detail_hint(con, "the reversal deadband, the model, the amplitude x speed table, the strokes and the "
+                         "trace's own Dahl fit")
+        said_written(con, plot=outs["--png"], CSV=outs["--csv"])
+        return
     say(con, f"reversal deadband {sig(k['reversal_threshold_deg'], 3)} deg (angle noise {sig(k['angle_noise_deg'], 3)} "
              f"deg, encoder step {sig(k['encoder_step_deg'], 3)} deg); angle {sig(k['angle_range_deg'][0])} to "
              f"{sig(k['angle_range_deg'][1])} deg")
     say(con, f"model: {r['model']['text']}")
-    ms, mm = r["measured"], r["model_loop"]
-    show(con, "The loop (medians over the strokes and cycles)",
-         [Column("quantity", numeric=False, key=True), Column("measured"), Column("model"), Column("unit", numeric=False)],
-         [["steady torque, angle increasing", _opt(ms["steady_positive_Nm"]), _opt(mm["steady_positive_Nm"]), "N*m"],
-          ["steady torque, angle decreasing", _opt(ms["steady_negative_Nm"]), _opt(mm["steady_negative_Nm"]), "N*m"],
-          ["loop width", _opt(ms["loop_width_Nm"]), _opt(mm["loop_width_Nm"]), "N*m"],
-          ["hysteresis energy per cycle", _opt(ms["energy_J"]), _opt(mm["energy_J"]), "J"],
-          ["torque noise (rms about the running torque)", _opt(ms["noise_Nm"]), "-", "N*m"]])
     if r["table"]:
         show(con, f"Against amplitude and speed ({r['table_bins']})",
              [Column("amplitude", "deg", key=True), Column("speed", "deg/s", key=True), Column("cycles"),
@@ -128,9 +140,6 @@ def loop(config: ConfigReq, data: TraceArg, json_out: JsonOpt = False, png: PngO
                   "model's running torque)",
              [Column("parameter", numeric=False, key=True), Column("value"), Column("+/- standard error"),
               Column("unit", numeric=False)], rows)
-    a = r["agreement"]
-    color = {"agrees": "green", "differs": "red"}.get(a["kind"], "cyan")
-    say(con, f"loop: {a['message']}", f"bold {color}")
     said_written(con, plot=outs["--png"], CSV=outs["--csv"])
 
 
@@ -148,7 +157,7 @@ def simulate(config: ConfigArg = None, json_out: JsonOpt = False, png: PngOpt = 
              angles: Annotated[Optional[Path], typer.Option("--angles", help="CSV with time_s and angle_deg: simulate "
                                                             "that history instead of a sinusoid.",
                                                             show_default=False)] = None,
-             delimiter: DelimiterOpt = None, decimal: DecimalOpt = None) -> None:
+             delimiter: DelimiterOpt = None, decimal: DecimalOpt = None, detail: DetailOpt = False) -> None:
     """The torque the joint's model gives for an angle history, with its hysteresis loop: a sinusoid (--amplitude,
     --frequency, --cycles, --rate) or a CSV (--angles). --csv writes the simulated trace, which `loop` reads."""
     from ..fitting.traces import angle_history
@@ -211,19 +220,22 @@ def simulate(config: ConfigArg = None, json_out: JsonOpt = False, png: PngOpt = 
     con = console()
     what = (f"{motion} +/-{sig(amplitude)} deg at {sig(frequency)} Hz, {cycles} cycles from rest, {sig(rate)} Hz"
             if angles is None else f"the angle history of {angles}")
-    say(con, f"{r['joint']}: {what}: {r['samples']} samples, {r['reversals']} reversals", "bold")
-    say(con, f"model: {r['model']['text']}")
     s, e = r["summary"], r["expected"]
-    rows = [["torque reached at the last reversal", _opt(s["reversal_torque_Nm"]),
-             _opt(e and e["reversal_torque_Nm"]), "N*m"],
-            ["loop width at the reversals", _opt(s["loop_width_at_reversals_Nm"]),
-             _opt(e and e["loop_width_at_reversals_Nm"]), "N*m"],
-            ["hysteresis energy per cycle (last cycle)", _opt(s["energy_J"]), _opt(e and e["energy_J"]), "J"],
-            ["steady loop width (as `loop` reports it)", _opt(s["steady_loop_width_Nm"]), "-", "N*m"],
-            ["peak |torque|", sci(s["peak_torque_Nm"]), "-", "N*m"]]
-    show(con, "Simulated loop" + (" (closed form: the periodic state of the symmetric cycle)" if e else ""),
-         [Column("quantity", numeric=False, key=True), Column("simulated"), Column("closed form"),
-          Column("unit", numeric=False)], rows)
+
+    def vs(key):
+        return _opt(s[key]) + (f" (closed form {_opt(e[key])})" if e else "")
+    headline(con, f"{r['joint']}: simulated loop, {what}",
+             [("reversal torque", vs("reversal_torque_Nm") + " N*m (at the last reversal)"),
+              ("loop width", vs("loop_width_at_reversals_Nm") + " N*m (at the reversals)"),
+              ("energy per cycle", vs("energy_J") + " J (last cycle)"),
+              ("steady loop width", f"{_opt(s['steady_loop_width_Nm'])} N*m (as `loop` reports it)"),
+              ("peak |torque|", f"{sci(s['peak_torque_Nm'])} N*m"),
+              ("samples", f"{r['samples']}, {r['reversals']} reversals")])
+    if not detail:
+        detail_hint(con, "the model and the amplitude x speed table")
+        said_written(con, plot=outs["--png"], CSV=outs["--csv"])
+        return
+    say(con, f"model: {r['model']['text']}")
     if r["table"]:
         show(con, "Against amplitude and speed",
              [Column("amplitude", "deg", key=True), Column("speed", "deg/s", key=True), Column("cycles"),
