@@ -90,7 +90,7 @@ def uncertainty(config: ConfigArg = None,
                                                               "probability of being exceeded to report.",
                                                               show_default=False)] = None,
                 png: PngOpt = None, csv: CsvOpt = None, json_out: JsonOpt = False, plugin: PluginOpt = None,
-                set_: SetOpt = None) -> None:
+                set_: SetOpt = None, detail: DetailOpt = False) -> None:
     """Monte Carlo of the friction torque and breakaway angle over the [uncertainty] distributions.
 
     Mean, sd and the percentiles P0.135, P5, P50, P95, P99.865, each with its 95 % sampling
@@ -110,6 +110,35 @@ def uncertainty(config: ConfigArg = None,
         return
     con = console()
     s = r["sample"]
+    t = r["torque"]
+    b = r["breakaway"]
+    nob = b["no_breakaway"]
+    pct = {p["percent"]: p for p in t["percentiles"]}
+    names = [n for d in r["inputs"] for n in (d["names"] if d.get("kind") == "multivariate_normal" else [d["name"]])]
+    items = [("torque", f"mean {sci(t['mean'])} N*m, sd {sci(t['sd'])} N*m (nominal {sci(r['nominal']['torque_Nm'])})")]
+    if 5 in pct and 95 in pct:
+        items.append(("torque P5 .. P95", f"{sci(pct[5]['value'])} .. {sci(pct[95]['value'])} N*m"))
+    top = t["percentiles"][-1]
+    items.append((f"torque P{top['percent']:.10g}", f"{sci(top['value'])} N*m" + (f" ({top['flag']})" if top["flag"]
+                                                                                 else "")))
+    p50 = next((p for p in b["percentiles"] if p["percent"] == 50), None)
+    if p50 is not None:
+        items.append(("breakaway angle P50", (f"{sig(p50['value_deg'], 4)} deg" if p50["value_deg"] is not None
+                                              else "none") + (f"; {_pct(nob['share'])} of the draws never break away"
+                                                              if nob["count"] else "")))
+    for k, v in (r["checks"] or {}).items():
+        items.append((f"failing {k}", f"{_pct(v['share'])} of the draws"))
+    items.append(("draws", f"{s['n']} ({s['method']}, seed {s['seed']}) over {len(names)} uncertain input(s): "
+                           f"{', '.join(names)}"))
+    headline(con, f"{r['joint']}: torque uncertainty (Monte Carlo)", items)
+    for e in t["exceedance"]:
+        say(con, f"P(T > {sig(e['threshold'])} N*m) = {_pct(e['share'])} ({e['count']} of {e['n']} draws; 95 % "
+                 f"interval {_pct(e['ci_low'])} to {_pct(e['ci_high'])})")
+    if not detail:
+        detail_hint(con, "the input distributions, every percentile with its 95 % interval, the breakaway angle's "
+                         "statistics and the design checks over the draws")
+        said_written(con, plot=outs["--png"], CSV=outs["--csv"])
+        return
     _inputs_table(con, f"{r['joint']}: uncertain inputs (units of each key)", r["inputs"])
     t = r["torque"]
     rows = [["nominal (no uncertainty)", sci(r["nominal"]["torque_Nm"]), "", ""],
@@ -120,11 +149,6 @@ def uncertainty(config: ConfigArg = None,
     cols = [Column("statistic", numeric=False, key=True), Column("torque", "N*m"), Column("95 % interval", "N*m"),
             Column("flag", numeric=False)]
     _show_flagged(con, f"Friction torque over {s['n']} draws ({s['method']}, seed {s['seed']})", cols, rows)
-    for e in t["exceedance"]:
-        say(con, f"P(T > {sig(e['threshold'])} N*m) = {_pct(e['share'])} ({e['count']} of {e['n']} draws; 95 % "
-                 f"interval {_pct(e['ci_low'])} to {_pct(e['ci_high'])})")
-    b = r["breakaway"]
-    nob = b["no_breakaway"]
     deg = lambda x: sig(x, 4) if x is not None else "none"  # noqa: E731
     cond = f" ({b['mean_note']})" if b["mean_note"] else ""
     rows = [["nominal (no uncertainty)", deg(r["nominal"]["breakaway_deg"]), "", ""],
@@ -160,7 +184,8 @@ def sensitivity(config: ConfigArg = None,
                 bootstrap: Annotated[int, typer.Option("--bootstrap", help="Bootstrap replicates of the "
                                                        "intervals.")] = 1000,
                 method: MethodOpt = "sobol", seed: SeedOpt = 0,
-                png: PngOpt = None, json_out: JsonOpt = False, plugin: PluginOpt = None, set_: SetOpt = None) -> None:
+                png: PngOpt = None, json_out: JsonOpt = False, plugin: PluginOpt = None, set_: SetOpt = None,
+                detail: DetailOpt = False) -> None:
     """Which tolerance drives the torque spread: first-order and total Sobol' indices, and a tornado.
 
     Indices come with 95 % percentile-bootstrap intervals; the fitted parameters of one fit
@@ -178,22 +203,33 @@ def sensitivity(config: ConfigArg = None,
         return
     con = console()
     sob = r["sobol"]
+    tor = r["tornado"]
     ci = lambda c: f"[{_index(c[0])}, {_index(c[1])}]" if c else "-"  # noqa: E731
+    ranked = sorted(sob["indices"], key=lambda x: -x["total"])
+    items = [(row["name"], f"total Sobol' {_index(row['total'])} {ci(row['total_ci'])}, first order "
+                           f"{_index(row['first_order'])}") for row in ranked[:4]]
+    if tor["rows"]:
+        w = max(tor["rows"], key=lambda x: x["swing"])
+        items.append(("widest tornado swing", f"{w['name']}: {sci(w['swing'])} N*m about {sci(tor['base'])} N*m"))
+    headline(con, f"{r['joint']}: which tolerance drives the torque spread", items)
+    bullets(con, "", sentences(r["sentence"]), "bold")
+    if not detail:
+        detail_hint(con, "the Sobol' indices of every input with intervals and the tornado table")
+        said_written(con, plot=outs["--png"])
+        return
     rows = [[row["name"] + ("" if row["members"] == [row["name"]] else f": {', '.join(row['members'])}"),
              _index(row["first_order"]), ci(row["first_order_ci"]), _index(row["total"]), ci(row["total_ci"])]
-            for row in sorted(sob["indices"], key=lambda x: -x["total"])]
+            for row in ranked]
     show(con, f"{r['joint']}: Sobol' indices of the torque variance (N = {sob['n_base']}, {sob['evaluations']} model "
               f"runs, {sob['method']}, seed {seed})",
          [Column("input", numeric=False, key=True), Column("first order"), Column("95 % interval"),
           Column("total"), Column("95 % interval")], rows)
-    tor = r["tornado"]
     rows = [[row["name"], f"{sig(row['low'])} .. {sig(row['high'])}" + (f" {row['unit']}" if row["unit"] not in
                                                                            ("", "-") else ""),
              sci(row["output_low"]), sci(row["output_high"]), sci(row["swing"])] for row in tor["rows"]]
     show(con, f"Tornado: each input alone at the ends of its band (nominal torque {sci(tor['base'])} N*m)",
          [Column("input", numeric=False, key=True), Column("band", numeric=False), Column("torque at low", "N*m"),
           Column("torque at high", "N*m"), Column("swing", "N*m")], rows)
-    say(con, r["sentence"], "bold")
     _notes(con, r["notes"])
     said_written(con, plot=outs["--png"])
 

@@ -415,19 +415,19 @@ def breakaway(config: ConfigArg = None,
     show_warnings(r["warnings"])
     if deliver(r, json_out):
         return
-    rows = [["predicted friction torque", f"{sci(r['torque_Nm'])}  ({sig(r['torque_ozin'])} oz-in)", "N*m"],
-            ["largest gravity torque r_cg m_j g", sci(r["gravity_torque_capacity_Nm"]), "N*m"],
-            ["predicted breakaway angle", sig(r["predicted_angle_deg"]) if r["breaks_away"] else "never", "deg"]]
+    from ..reporting.headlines import fmt_torque
+    con = console()
+    items = [("predicted breakaway angle", f"{sig(r['predicted_angle_deg'])} deg (Eq. 41)" if r["breaks_away"]
+              else "never: the friction exceeds the largest gravity torque"),
+             ("predicted friction torque", fmt_torque(r["torque_Nm"])),
+             ("gravity torque capacity", f"{sci(r['gravity_torque_capacity_Nm'])} N*m (r_cg m_j g)")]
     if "measured_torque_Nm" in r:
         m = r["measured_angles_deg"]
-        rows += [["measured angles: n / mean / std", f"{m['n']} / {m['mean']:.4g} / {sig(m['std'], 3)}", "deg"],
-                 ["measured angles: min / max", f"{m['min']:.4g} / {m['max']:.4g}", "deg"],
-                 ["measured torque (at mean angle)", f"{sci(r['measured_torque_Nm'])}  "
-                                                     f"({sig(r['measured_torque_ozin'])} oz-in)", "N*m"],
-                 ["model error (predicted - measured)/measured", f"{r['error_pct']:+.1f}", "%"]]
-    con = console()
-    show(con, f"{r['joint']}: gravity breakaway test (Eq. 41)", [Column("quantity", numeric=False, key=True),
-                                                                 Column("value"), Column("unit", numeric=False)], rows)
+        items += [("measured angle", f"mean {m['mean']:.4g} deg over {m['n']} trial(s)"
+                   + (f", sd {sig(m['std'], 3)} deg, {m['min']:.4g} to {m['max']:.4g} deg" if m["n"] > 1 else "")),
+                  ("measured torque", fmt_torque(r["measured_torque_Nm"]) + " (at the mean angle)"),
+                  ("model error", f"{r['error_pct']:+.1f} % (predicted - measured)/measured")]
+    headline(con, f"{r['joint']}: gravity breakaway test (Eq. 41)", items)
     if not r["breaks_away"]:
         say(con, r["message"], "yellow")
 
