@@ -35,7 +35,7 @@ def fmt_torque(t_Nm) -> str:
     """``3.8250e-03 N*m = 0.5417 oz-in`` (5 significant figures in N*m, 4 in oz-in)."""
     if t_Nm is None or not math.isfinite(float(t_Nm)):
         return "-"
-    return f"{float(t_Nm):.4e} N*m = {float(t_Nm) / NM_PER_OZIN:.4g} oz-in"
+    return f"{float(t_Nm):.4e} N*m = {f'{float(t_Nm) / NM_PER_OZIN:#.4g}'.rstrip('.')} oz-in"
 
 
 def saturation_note(eps_max: float, where: str = "") -> str | None:
@@ -89,7 +89,10 @@ def torque_headline(r: dict[str, Any], joint) -> dict[str, Any]:
         stress += "; no allowable (give [material] grade)"
     items.append(("peak contact stress", stress))
     st = d.get("stiffness") or {}
-    if st.get("pair_axial_N_per_um") is not None:
+    if int(joint.inputs.get("bearings", 2)) != 2 and st.get("bearing_axial_N_per_um") is not None:
+        items.append(("bearing stiffness", f"axial {_g(st['bearing_axial_N_per_um'])} N/um (one bearing; the pair "
+                                           f"figures need bearings = 2)"))
+    elif st.get("pair_axial_N_per_um") is not None:
         stiff = f"axial {_g(st['pair_axial_N_per_um'])} N/um, radial {_g(st.get('pair_radial_N_per_um'))} N/um"
         if st.get("pair_moment_Nm_per_mrad") is not None:
             stiff += f", moment {_g(st['pair_moment_Nm_per_mrad'])} N*m/mrad"
