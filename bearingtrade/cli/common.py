@@ -122,14 +122,28 @@ def _terminal_width() -> int | None:
     return None
 
 
+def wrap_width(con) -> int | None:
+    """The width prose wraps at: the terminal's (or COLUMNS); None without a terminal (a pipe to a script,
+    a file), where each paragraph stays on one line for grep."""
+    stream = sys.stderr if getattr(con, "stderr", False) else sys.stdout
+    try:
+        tty = stream is not None and stream.isatty()
+    except (AttributeError, ValueError):
+        tty = False
+    return con.width if tty or os.environ.get("COLUMNS") or _terminal_width() else None
+
+
 def _prose(con, text, style: str | None = None, lead: tuple[str, str] | None = None) -> None:
-    """Escaped text wrapped at word boundaries to the console's width (a word longer than a line folds)."""
+    """Escaped text wrapped at word boundaries to the terminal's width (a word longer than a line folds)."""
     from rich.text import Text
     from .render import safe_text
     body = Text(safe_text(text, markup=False), style=style or "")
     if lead is not None:
         body = Text.assemble(Text(lead[0], style=lead[1]), " ", body)
-    con.print(body, overflow="fold")
+    if wrap_width(con) is None:
+        con.print(body, soft_wrap=True)
+    else:
+        con.print(body, overflow="fold")
 
 
 def warn(msg: str) -> None:
@@ -159,7 +173,7 @@ def _hanging(text: str, width: int, first: str, indent: int) -> list[str]:
 def _print_lines(con, lines: list[str], style: str | None = None) -> None:
     from rich.text import Text
     for line in lines:
-        con.print(Text(line, style=style or ""), overflow="fold", crop=False)
+        con.print(Text(line, style=style or ""), overflow="fold", crop=False, soft_wrap=wrap_width(con) is None)
 
 
 def bullets(con, lead: str, items: Sequence[str], style: str | None = None) -> None:
@@ -167,8 +181,9 @@ def bullets(con, lead: str, items: Sequence[str], style: str | None = None) -> N
     from .render import safe_text
     if lead:
         say(con, lead, style)
+    width = wrap_width(con) or 10 ** 6
     for item in items:
-        _print_lines(con, _hanging(safe_text(item, markup=False), con.width, "  - ", 4), style)
+        _print_lines(con, _hanging(safe_text(item, markup=False), width, "  - ", 4), style)
 
 
 def headline(con, title: str, items: Sequence[tuple[str, str]], notes: Sequence[str] = ()) -> None:
@@ -178,8 +193,8 @@ def headline(con, title: str, items: Sequence[tuple[str, str]], notes: Sequence[
     """
     from .render import safe_text
     say(con, title, "bold")
-    width = con.width
-    label_w = min(max([len(k) for k, _ in items] or [1]), max(8, width // 3))
+    width = wrap_width(con) or 10 ** 6
+    label_w = min(max([len(k) for k, _ in items] or [1]), max(8, min(width, con.width) // 3))
     for k, v in items:
         k, v = safe_text(k, markup=False), safe_text(v, markup=False)
         first = f"  {k:<{label_w}}  "
