@@ -57,7 +57,7 @@ def test_uncertainty_csv_to_stdout_keeps_tables_off_it(tmp_path):
     assert r.exit_code == 0, r.stderr
     lines = [line for line in r.stdout.splitlines() if not line.startswith("#")]
     assert lines[0] == "draw,sliding_mu,axial_preload_N,torque_Nm,breakaway_deg" and len(lines) == 17
-    assert "Friction torque" in r.stderr
+    assert "torque uncertainty (Monte Carlo)" in r.stderr and "torque P5 .. P95" in r.stderr  # the headline
 
 
 def test_sensitivity_text_names_the_dominant_input(tmp_path):

@@ -260,13 +260,13 @@ def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: P
     _print_preamble(con, r)
     bullets(con, "the evidence:", sentences(v["message"]), f"bold {color}")
     rows = [[c["effect"], sig(c["rmse_Nm"]), f"{max(0.0, 100 * c['explained_share']):.0f} %",
-             f"{-c['bic_vs_none']:+.1f}", f"{c['delta_bic']:.1f}"] + (
+             _signed(-c["bic_vs_none"]), f"{c['delta_bic']:.1f}"] + (
         [_param_text(c["params"], c["stderr"], [n.split(".", 1)[1] for n in c["at_bound"]]),
          fmt_p(c["fitness"]["p_value"]), sig(c["cv_rmse_Nm"])] if detail else [])
         for c in r["candidates"]]
     show(con, "Candidates, best first (BIC improvement over adding nothing: higher = better)",
          [Column("effect", numeric=False, key=True), Column("RMSE", "N*m"), Column("explained"),
-          Column("BIC improvement"), Column("BIC behind best")]
+          Column("BIC improvement"), Column("delta BIC behind best")]
          + ([Column("fitted parameters +/- standard error", numeric=False), Column("lack of fit p"),
              Column("CV RMSE", "N*m")] if detail else []), rows)
     if not detail:
@@ -290,9 +290,14 @@ def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: P
     said_written(con, plot=outs["--png"], CSV=outs["--csv"])
 
 
+def _signed(x: float) -> str:
+    """``+24.4``; a value that rounds to zero is ``+0.0``, never ``-0.0``."""
+    return f"{0.0 if abs(x) < 0.05 else x:+.1f}"
+
+
 def _bic_gain(c) -> str:
     """One BIC convention everywhere (table, plot, verdict): improvement over adding nothing, higher = better."""
-    return f"BIC improvement {-c['bic_vs_none']:+.1f} over adding nothing"
+    return f"BIC improvement {_signed(-c['bic_vs_none'])} over adding nothing"
 
 
 @app.command()
