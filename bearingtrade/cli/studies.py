@@ -11,8 +11,9 @@ from typing import Annotated, Optional
 
 import typer
 
-from .common import (ConfigArg, CsvOpt, JsonOpt, PluginOpt, PngOpt, SetOpt, app, check, console, deliver, guarded,
-                     load, parse_floats, said_written, say, sci, show, show_warnings, sig)
+from .common import (ConfigArg, CsvOpt, DetailOpt, JsonOpt, PluginOpt, PngOpt, SetOpt, app, bullets, check, console,
+                     deliver, detail_hint, guarded, headline, load, parse_floats, said_written, say, sci, sentences,
+                     show, show_warnings, sig)
 from .render import Column
 
 #: Exit status of ``margin --require`` when TM < 0 (0 success, 1 internal error, 2 bad input are taken).
@@ -89,7 +90,7 @@ def uncertainty(config: ConfigArg = None,
                                                               "probability of being exceeded to report.",
                                                               show_default=False)] = None,
                 png: PngOpt = None, csv: CsvOpt = None, json_out: JsonOpt = False, plugin: PluginOpt = None,
-                set_: SetOpt = None) -> None:
+                set_: SetOpt = None, detail: DetailOpt = False) -> None:
     """Monte Carlo of the friction torque and breakaway angle over the [uncertainty] distributions.
 
     Mean, sd and the percentiles P0.135, P5, P50, P95, P99.865, each with its 95 % sampling
@@ -109,6 +110,35 @@ def uncertainty(config: ConfigArg = None,
         return
     con = console()
     s = r["sample"]
+    t = r["torque"]
+    b = r["breakaway"]
+    nob = b["no_breakaway"]
+    pct = {p["percent"]: p for p in t["percentiles"]}
+    names = [n for d in r["inputs"] for n in (d["names"] if d.get("kind") == "multivariate_normal" else [d["name"]])]
+    items = [("torque", f"mean {sci(t['mean'])} N*m, sd {sci(t['sd'])} N*m (nominal {sci(r['nominal']['torque_Nm'])})")]
+    if 5 in pct and 95 in pct:
+        items.append(("torque P5 .. P95", f"{sci(pct[5]['value'])} .. {sci(pct[95]['value'])} N*m"))
+    top = t["percentiles"][-1]
+    items.append((f"torque P{top['percent']:.10g}", f"{sci(top['value'])} N*m" + (f" ({top['flag']})" if top["flag"]
+                                                                                 else "")))
+    p50 = next((p for p in b["percentiles"] if p["percent"] == 50), None)
+    if p50 is not None:
+        items.append(("breakaway angle P50", (f"{sig(p50['value_deg'], 4)} deg" if p50["value_deg"] is not None
+                                              else "none") + (f"; {_pct(nob['share'])} of the draws never break away"
+                                                              if nob["count"] else "")))
+    for k, v in (r["checks"] or {}).items():
+        items.append((f"failing {k}", f"{_pct(v['share'])} of the draws"))
+    items.append(("draws", f"{s['n']} ({s['method']}, seed {s['seed']}) over {len(names)} uncertain input(s): "
+                           f"{', '.join(names)}"))
+    headline(con, f"{r['joint']}: torque uncertainty (Monte Carlo)", items)
+    for e in t["exceedance"]:
+        say(con, f"P(T > {sig(e['threshold'])} N*m) = {_pct(e['share'])} ({e['count']} of {e['n']} draws; 95 % "
+                 f"interval {_pct(e['ci_low'])} to {_pct(e['ci_high'])})")
+    if not detail:
+        detail_hint(con, "the input distributions, every percentile with its 95 % interval, the breakaway angle's "
+                         "statistics and the design checks over the draws")
+        said_written(con, plot=outs["--png"], CSV=outs["--csv"])
+        return
     _inputs_table(con, f"{r['joint']}: uncertain inputs (units of each key)", r["inputs"])
     t = r["torque"]
     rows = [["nominal (no uncertainty)", sci(r["nominal"]["torque_Nm"]), "", ""],
@@ -119,11 +149,6 @@ def uncertainty(config: ConfigArg = None,
     cols = [Column("statistic", numeric=False, key=True), Column("torque", "N*m"), Column("95 % interval", "N*m"),
             Column("flag", numeric=False)]
     _show_flagged(con, f"Friction torque over {s['n']} draws ({s['method']}, seed {s['seed']})", cols, rows)
-    for e in t["exceedance"]:
-        say(con, f"P(T > {sig(e['threshold'])} N*m) = {_pct(e['share'])} ({e['count']} of {e['n']} draws; 95 % "
-                 f"interval {_pct(e['ci_low'])} to {_pct(e['ci_high'])})")
-    b = r["breakaway"]
-    nob = b["no_breakaway"]
     deg = lambda x: sig(x, 4) if x is not None else "none"  # noqa: E731
     cond = f" ({b['mean_note']})" if b["mean_note"] else ""
     rows = [["nominal (no uncertainty)", deg(r["nominal"]["breakaway_deg"]), "", ""],
@@ -159,7 +184,8 @@ def sensitivity(config: ConfigArg = None,
                 bootstrap: Annotated[int, typer.Option("--bootstrap", help="Bootstrap replicates of the "
                                                        "intervals.")] = 1000,
                 method: MethodOpt = "sobol", seed: SeedOpt = 0,
-                png: PngOpt = None, json_out: JsonOpt = False, plugin: PluginOpt = None, set_: SetOpt = None) -> None:
+                png: PngOpt = None, json_out: JsonOpt = False, plugin: PluginOpt = None, set_: SetOpt = None,
+                detail: DetailOpt = False) -> None:
     """Which tolerance drives the torque spread: first-order and total Sobol' indices, and a tornado.
 
     Indices come with 95 % percentile-bootstrap intervals; the fitted parameters of one fit
@@ -177,22 +203,33 @@ def sensitivity(config: ConfigArg = None,
         return
     con = console()
     sob = r["sobol"]
+    tor = r["tornado"]
     ci = lambda c: f"[{_index(c[0])}, {_index(c[1])}]" if c else "-"  # noqa: E731
+    ranked = sorted(sob["indices"], key=lambda x: -x["total"])
+    items = [(row["name"], f"total Sobol' {_index(row['total'])} {ci(row['total_ci'])}, first order "
+                           f"{_index(row['first_order'])}") for row in ranked[:4]]
+    if tor["rows"]:
+        w = max(tor["rows"], key=lambda x: x["swing"])
+        items.append(("widest tornado swing", f"{w['name']}: {sci(w['swing'])} N*m about {sci(tor['base'])} N*m"))
+    headline(con, f"{r['joint']}: which tolerance drives the torque spread", items)
+    bullets(con, "", sentences(r["sentence"]), "bold")
+    if not detail:
+        detail_hint(con, "the Sobol' indices of every input with intervals and the tornado table")
+        said_written(con, plot=outs["--png"])
+        return
     rows = [[row["name"] + ("" if row["members"] == [row["name"]] else f": {', '.join(row['members'])}"),
              _index(row["first_order"]), ci(row["first_order_ci"]), _index(row["total"]), ci(row["total_ci"])]
-            for row in sorted(sob["indices"], key=lambda x: -x["total"])]
+            for row in ranked]
     show(con, f"{r['joint']}: Sobol' indices of the torque variance (N = {sob['n_base']}, {sob['evaluations']} model "
               f"runs, {sob['method']}, seed {seed})",
          [Column("input", numeric=False, key=True), Column("first order"), Column("95 % interval"),
           Column("total"), Column("95 % interval")], rows)
-    tor = r["tornado"]
     rows = [[row["name"], f"{sig(row['low'])} .. {sig(row['high'])}" + (f" {row['unit']}" if row["unit"] not in
                                                                            ("", "-") else ""),
              sci(row["output_low"]), sci(row["output_high"]), sci(row["swing"])] for row in tor["rows"]]
     show(con, f"Tornado: each input alone at the ends of its band (nominal torque {sci(tor['base'])} N*m)",
          [Column("input", numeric=False, key=True), Column("band", numeric=False), Column("torque at low", "N*m"),
           Column("torque at high", "N*m"), Column("swing", "N*m")], rows)
-    say(con, r["sentence"], "bold")
     _notes(con, r["notes"])
     said_written(con, plot=outs["--png"])
 
@@ -210,7 +247,8 @@ def margin(config: ConfigArg = None,
            method: MethodOpt = "sobol", seed: SeedOpt = 0,
            require: Annotated[bool, typer.Option("--require", help=f"Exit with status {EXIT_MARGIN_FAILED} when the "
                                                  f"minimum torque margin is below 0, or the draws cannot show it is not (for CI).")] = False,
-           png: PngOpt = None, json_out: JsonOpt = False, plugin: PluginOpt = None, set_: SetOpt = None) -> None:
+           png: PngOpt = None, json_out: JsonOpt = False, plugin: PluginOpt = None, set_: SetOpt = None,
+           detail: DetailOpt = False) -> None:
     """NASA-STD-5017B torque margin over the travel of the [drive] table, friction at a percentile.
 
     TM = T_avail / (sum FS_f T_f + sum FS_v T_v + sum FS_a T_a) - 1, required TM >= 0; the bearing
@@ -226,15 +264,32 @@ def margin(config: ConfigArg = None,
     r = margin_report(joint, percentile, draws, method, seed)
     show_warnings(r["warnings"])
     if not deliver(r, json_out, png=outs["--png"], plot=plots_studies.plot_margin):
-        _print_margin(r, outs["--png"])
+        _print_margin(r, outs["--png"], detail)
     if require and r["passed"] is not True:  # a margin the sampling cannot show to pass fails --require too
         raise typer.Exit(EXIT_MARGIN_FAILED)
 
 
-def _print_margin(r: dict, png) -> None:
+def _print_margin(r: dict, png, detail: bool = False) -> None:
+    from ..reporting.headlines import margin_is_flat, margin_where
     con = console()
     m = r["margin"]
     b = r["bearing"]
+    flat = margin_is_flat(m["margin"])
+    word = "meets" if r["passed"] else "FAILS" if r["passed"] is False else "cannot be shown to meet"
+    items = [("torque margin", f"TM {m['min_margin']:+.3f} {margin_where(r)}: {word} {r['requirement']}"),
+             ("TM" if flat else "TM there", f"{sci(m['available']['torque_Nm'])} / {sci(m['factored_total_Nm'])} N*m - 1 "
+                          f"(available / factored resistive)"),
+             ("bearing friction", f"{sci(b['torque_Nm'])} N*m ({b['basis']})")]
+    if r["min_margin_at_ci_high"] is not None:
+        items.append(("friction at its 95 % top", f"{sci(b['ci_Nm'][1])} N*m: TM {r['min_margin_at_ci_high']:+.3f}"))
+    headline(con, f"{r['joint']}: torque margin over the travel ({m['standard']})", items)
+    more = sentences(r["verdict"])[1:]      # the first sentence is the headline's torque margin line
+    if more:
+        bullets(con, "", more, "bold green" if r["passed"] else "bold red" if r["passed"] is False else "bold yellow")
+    if not detail:
+        detail_hint(con, "the torque table with its factors, the friction per temperature and the notes")
+        said_written(con, plot=png)
+        return
     if b["per_temperature"]:
         show(con, f"{r['joint']}: bearing friction at P{b['percentile']:.10g} over the temperature range",
              [Column("temperature", "degC", key=True), Column("friction", "N*m"), Column("95 % interval", "N*m"),
@@ -248,17 +303,14 @@ def _print_margin(r: dict, png) -> None:
         rows.append([row["name"], row["source"], f"{row['factor_symbol']} {row['factor']:.2f}", sci(row["torque_Nm"]),
                      sci(row["factored_Nm"])])
     rows.append(["sum, factored", "", "", "", sci(m["factored_total_Nm"])])
-    show(con, f"Torques at {m['angle_at_min_deg']:g} deg, where the margin is smallest over the travel",
+    title = ("Torques (the margin is the same over the whole travel)" if flat
+             else f"Torques at {m['angle_at_min_deg']:g} deg, where the margin is smallest over the travel")
+    show(con, title,
          [Column("torque", numeric=False, key=True), Column("source", numeric=False), Column("factor", numeric=False),
           Column("torque", "N*m"), Column("factored", "N*m")], rows, styles=[None] * (len(rows) - 1) + ["bold"])
-    say(con, f"TM = {sci(m['available']['torque_Nm'])} / {sci(m['factored_total_Nm'])} - 1 = {m['min_margin']:+.3f} "
-             f"({m['standard']}); available torque: {m['available']['curve']} ({m['available']['source']})")
+    say(con, f"available torque: {m['available']['curve']} ({m['available']['source']})")
     for row in m["rows"]:
         for note in row["notes"]:
             say(con, f"{row['name']}: {note}")
-    if r["min_margin_at_ci_high"] is not None:
-        say(con, f"with the friction at the upper end of its 95 % interval ({sci(b['ci_Nm'][1])} N*m): "
-                 f"TM = {r['min_margin_at_ci_high']:+.3f}", "dim")
     _notes(con, r["notes"])
-    say(con, r["verdict"], "bold green" if r["passed"] else "bold red" if r["passed"] is False else "bold yellow")
     said_written(con, plot=png)

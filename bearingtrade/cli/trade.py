@@ -12,9 +12,9 @@ from typing import Annotated, Optional
 import numpy as np
 import typer
 
-from .common import (MAX_MAP_POINTS, ConfigArg, CsvOpt, DecimalOpt, DelimiterOpt, JsonOpt, PluginOpt, PngOpt,
+from .common import (MAX_MAP_POINTS, ConfigArg, CsvOpt, DecimalOpt, DelimiterOpt, DetailOpt, JsonOpt, PluginOpt, PngOpt,
                      SetOpt, app, check, console, deliver, exclusive, guarded, linspace_checked, load, parse_floats,
-                     parse_range, said_written, say, sci, show, show_warnings, sig)
+                     parse_range, said_written, say, sci, show, show_warnings, sig, headline, detail_hint, bullets)
 from ..units import NM_PER_OZIN
 from .render import Column
 
@@ -26,8 +26,10 @@ MAX_SCALE = 1e6
 
 @app.command()
 @guarded
-def torque(config: ConfigArg = None, json_out: JsonOpt = False, plugin: PluginOpt = None, set_: SetOpt = None) -> None:
+def torque(config: ConfigArg = None, json_out: JsonOpt = False, plugin: PluginOpt = None, set_: SetOpt = None,
+           detail: DetailOpt = False) -> None:
     """Total friction torque of the joint and its breakdown (Eq. 35), with the contact state."""
+    from ..reporting.headlines import torque_headline
     from ..reporting.reports import effective_changes, torque_report
     joint = load(config, plugin, set_)
     r = torque_report(joint)
@@ -35,21 +37,30 @@ def torque(config: ConfigArg = None, json_out: JsonOpt = False, plugin: PluginOp
     if deliver(r, json_out):
         return
     con = console()
-    show(con, f"{r['joint']}  ({r['config']})", [Column("input", numeric=False, key=True), Column("value"),
-                                                 Column("unit", numeric=False), Column("source", numeric=False)],
-         [[row["key"], sig(row["value"], 6), row["unit"], row["source"]] for row in r["inputs"]])
+    h = torque_headline(r, joint)
+    headline(con, f"{r['joint']}  ({r['config']})", h["items"], h["notes"])
+    for ch in effective_changes(r, joint):
+        say(con, f"effective {ch['key']} = {ch['effective']:.5g} (config {ch['config']:.5g}), changed by the input "
+                 f"effects")
+    if r["design"]["checks"] and any(not c["passes"] for c in r["design"]["checks"]) and not detail:
+        _show_checks(con, r["design"], bases=False)
+    if not detail:
+        detail_hint(con, "the torque table, the inputs and their sources, the contact state, the contacts, the "
+                         "design and [limits] tables")
+        return
     title = "Friction torque (Eq. 35" + (" components + effects)" if r["effects"] else ", steady rolling)")
     rows = [[k, sci(v), sig(v / NM_PER_OZIN), f"{100 * r['components_share'][k]:.1f} %"]
             for k, v in r["components_Nm"].items()]
     rows.append(["total", sci(r["torque_Nm"]), sig(r["torque_ozin"]), "100 %"])
     show(con, title, [Column("quantity", numeric=False, key=True), Column("torque", "N*m"), Column("torque", "oz-in"),
                       Column("share")], rows, styles=[None] * (len(rows) - 1) + ["bold"])
+    show(con, "Inputs", [Column("input", numeric=False, key=True), Column("value"),
+                         Column("unit", numeric=False), Column("source", numeric=False)],
+         [[row["key"], sig(row["value"], 6), row["unit"], row["source"]] for row in r["inputs"]])
     a = (f"{sig(r['A1'])} / {sig(r['A2'])} / {sig(r['A3'])}" if r["A1"] is not None
          else "n/a (circular formulas only)")
-    state = [("ball normal load P", sig(r["ball_load_N"]), "N"), ("balls in the set n_b", str(r["n_balls"]), "-"),
-             ("semi-major axis b", sig(r["semi_major_axis_m"]), "m"),
-             ("semi-minor axis a_i", sig(r["semi_minor_axis_inner_m"]), "m"),
-             ("semi-minor axis a_o", sig(r["semi_minor_axis_outer_m"]), "m"),
+    # the angles, the ball load and the semi-axes are in the contact and design tables below: shown once
+    state = [("balls in the set n_b", str(r["n_balls"]), "-"), ("ball normal load P", sig(r["ball_load_N"]), "N"),
              ("outer contact radius R_o", sig(r["outer_contact_radius_m"]), "m"),
              ("spin parameter eps", sig(r["epsilon"]), "-"), ("band half-width delta", sig(r["delta"]), "-"),
              ("spin coefficient C_z", sig(r["spin_coefficient"]), "-"),
@@ -59,17 +70,13 @@ def torque(config: ConfigArg = None, json_out: JsonOpt = False, plugin: PluginOp
              ("Eq. 37 coefficients A1 / A2 / A3", a, "-"),
              ("nondimensional torque T/(n_b P r_b)", sig(r["nondimensional_torque"]), "-")]
     if r["hertz"] != "circular":
-        state[3:3] = [("semi-major axis b_o (outer)", sig(r["semi_major_axis_outer_m"]), "m")]
-        state[8:8] = [("spin parameter eps_o (outer)", sig(r["epsilon_outer"]), "-")]
-        state[12:12] = [("conformity coefficient C_ro (outer)", sig(r["conformity_coefficient_outer"]), "-")]
-    state[:0] = [("operating contact angle beta", sig(r["operating_contact_angle_deg"], 6), "deg"),
-                 ("free (unloaded) contact angle", sig(r["free_contact_angle_deg"], 6), "deg")]
+        state[4:4] = [("spin parameter eps_o (outer)", sig(r["epsilon_outer"]), "-")]
+        state[8:8] = [("conformity coefficient C_ro (outer)", sig(r["conformity_coefficient_outer"]), "-")]
     show(con, "Contact state (per ball)", [Column("quantity", numeric=False, key=True), Column("value"),
                                            Column("unit", numeric=False)], [list(s) for s in state])
     _show_design(con, r)
-    for ch in effective_changes(r, joint):
-        say(con, f"effective {ch['key']} = {ch['effective']:.5g} (config {ch['config']:.5g}), changed by the input "
-                 f"effects")
+    if r["design"]["checks"]:
+        _show_checks(con, r["design"])
     extra = f"; effects: {', '.join(r['effects'])}" if r["effects"] else ""
     say(con, f"kinematics = {r['kinematics']}, hertz = {r['hertz']}, contact_angle = {r['contact_angle']}{extra}", "dim")
 
@@ -102,7 +109,6 @@ def _show_design(con, r: dict) -> None:
     spacing = st["bearing_spacing_m"]
     rows = [["operating / free contact angle", f"{sig(d['operating_contact_angle_deg'], 5)} / "
              f"{sig(d['free_contact_angle_deg'], 5)}", "deg"],
-            ["ball load Q", sig(d["ball_load_N"]), "N"],
             ["largest b/r_b (Hertz validity < 0.3)", sig(d["contact_size_ratio"], 3), "-"],
             ["axial stiffness: one bearing / pair", f"{sig(st['bearing_axial_N_per_um'])} / {sig(st['pair_axial_N_per_um'])}",
              "N/um"],
@@ -124,26 +130,30 @@ def _show_design(con, r: dict) -> None:
                  ["launch: pair gaps", "yes" if ln["gapped"] else "no", "-"]]
     show(con, f"Design (exact Hertz, rigid rings; contact angle read as {d['contact_angle']})",
          [Column("quantity", numeric=False, key=True), Column("value"), Column("unit", numeric=False)], rows)
-    if d["checks"]:
-        crow = []
-        for c in d["checks"]:
-            stress = "GPa, mean" if c["basis"].startswith("mean") else "GPa, p0"
-            scale, unit = (1e-9, stress) if c["unit"] == "Pa" else (1e-6, "N/um") if c["unit"] == "N/m" else (
-                (1e-3, "N*m/mrad") if c["unit"] == "N*m/rad" else (1.0, c["unit"]))
-            crow.append([c["name"], ("<= " if c["sense"] == "max" else ">= ") + sig(c["limit"] * scale if c["limit"]
-                                                                                   is not None else None),
-                         sig(c["actual"] * scale if c["actual"] is not None else None), unit,
-                         f"{100 * c['margin']:+.1f} %" if c["margin"] is not None else "unbounded",
-                         "pass" if c["passes"] else "FAIL"])
-        show(con, "Limits ([limits]; margin = allowable/actual - 1 for a maximum, actual/required - 1 for a minimum)",
-             [Column("check", numeric=False, key=True), Column("limit"), Column("actual"), Column("unit", numeric=False),
-              Column("margin"), Column("result", numeric=False)], crow,
-             styles=[None if c["passes"] else "bold red" for c in d["checks"]])
-        for c in d["checks"]:
-            say(con, f"{c['name']}: {c['basis']}", "dim")
     for note in d["notes"]:
         say(con, note, "dim")
     say(con, d["basis"], "dim")
+
+
+def _show_checks(con, d: dict, bases: bool = True) -> None:
+    """The [limits] checks: limit, actual, margin and result; with ``bases`` the sentence behind each."""
+    crow = []
+    for c in d["checks"]:
+        stress = "GPa, mean" if c["basis"].startswith("mean") else "GPa, p0"
+        scale, unit = (1e-9, stress) if c["unit"] == "Pa" else (1e-6, "N/um") if c["unit"] == "N/m" else (
+            (1e-3, "N*m/mrad") if c["unit"] == "N*m/rad" else (1.0, c["unit"]))
+        crow.append([c["name"], ("<= " if c["sense"] == "max" else ">= ") + sig(c["limit"] * scale if c["limit"]
+                                                                               is not None else None),
+                     sig(c["actual"] * scale if c["actual"] is not None else None), unit,
+                     f"{100 * c['margin']:+.1f} %" if c["margin"] is not None else "unbounded",
+                     "pass" if c["passes"] else "FAIL"])
+    show(con, "Limits ([limits]; margin = allowable/actual - 1 for a maximum, actual/required - 1 for a minimum)",
+         [Column("check", numeric=False, key=True), Column("limit"), Column("actual"), Column("unit", numeric=False),
+          Column("margin"), Column("result", numeric=False)], crow,
+         styles=[None if c["passes"] else "bold red" for c in d["checks"]])
+    if bases:
+        for c in d["checks"]:
+            say(con, f"{c['name']}: {c['basis']}", "dim")
 
 
 # ----------------------------------------------------------------------------- sweeps
@@ -160,8 +170,8 @@ def sweep_angle(config: ConfigArg = None,
                 steps: Annotated[int, typer.Option(help="Number of angles.")] = 161,
                 preload_scale: Annotated[str, typer.Option(help="Preload multipliers, comma-separated, one curve each.")] = "1",
                 png: PngOpt = None, csv: CsvOpt = None, json_out: JsonOpt = False, plugin: PluginOpt = None,
-                set_: SetOpt = None) -> None:
-    """Torque against contact angle (Fig. 10), minimum of each curve marked."""
+                set_: SetOpt = None, detail: DetailOpt = False) -> None:
+    """Torque against contact angle (Fig. 10), the nondimensional minimum of each curve marked."""
     from ..io.outputs import write_csv
     from ..reporting import plots
     from ..reporting.reports import ANGLE_OBJECTIVE, csv_identity, sweep_angle_csv, sweep_angle_report
@@ -177,10 +187,24 @@ def sweep_angle(config: ConfigArg = None,
                                                                               comments=csv_identity(r)),
                png=outs["--png"], plot=plots.plot_sweep_angle):
         return
+    from ..reporting.headlines import sweep_angle_headline
     con = console()
+    h = sweep_angle_headline(r)
+    headline(con, f"{r['joint']}: torque vs contact angle, {beta_from:g}-{beta_to:g} deg", h["items"], h["notes"])
     rows = []
     free = r["contact_angle"] == "free"
     limited = r["limits"] is not None
+    for c in r["curves"]:
+        m = c["minimum"]
+        if limited:
+            say(con, f"at the nondimensional optimum ({c['axial_preload_N']:.4g} N) [limits] fail: "
+                     f"{', '.join(m['violates'])}" if m["violates"] else
+                     f"at the nondimensional optimum ({c['axial_preload_N']:.4g} N) every [limits] check passes",
+                "yellow" if m["violates"] else None)
+    if not detail:
+        detail_hint(con, "the table of each curve's nondimensional optimum with its contact stress")
+        said_written(con, plot=outs["--png"], CSV=outs["--csv"])
+        return
     for c in r["curves"]:
         m = c["minimum"]
         p0 = max(m["peak_pressure_inner_Pa"] or 0.0, m["peak_pressure_outer_Pa"] or 0.0)
@@ -190,12 +214,12 @@ def sweep_angle(config: ConfigArg = None,
                      sci(m["nondimensional_torque"]), sci(m["torque_Nm"]), sig(m["torque_Nm"] / NM_PER_OZIN),
                      _gpa(p0), sig(m["pair_axial_stiffness_N_per_um"]),
                      *([", ".join(m["violates"]) or "none"] if limited else [])])
-    angle = "optimum free beta" if free else "optimum beta"
+    angle = "nondimensional optimum free beta" if free else "nondimensional optimum beta"
     show(con, f"{r['joint']}: minimum of T/(n_b P r_b) over {beta_from:g}-{beta_to:g} deg",
          [Column("preload scale", key=True), Column("preload", "N"), Column(angle, "deg"),
           *([Column("operating beta", "deg")] if free else []),
-          Column("T/(n_b P r_b)"), Column("T at optimum", "N*m"), Column("T at optimum", "oz-in"),
-          Column("p0 at optimum", "GPa"), Column("pair K_a", "N/um"),
+          Column("T/(n_b P r_b)"), Column("T there", "N*m"), Column("T there", "oz-in"),
+          Column("p0 there", "GPa"), Column("pair K_a there", "N/um"),
           *([Column("violates", numeric=False)] if limited else [])], rows)
     say(con, f"objective: {ANGLE_OBJECTIVE}", "dim")
     say(con, "p0 (larger of the two races) and the pair's axial stiffness K_a: exact Hertz at the optimum"
@@ -212,7 +236,7 @@ def sweep_preload(config: ConfigArg = None,
                   values: Annotated[Optional[str], typer.Option(help="Explicit preloads [N], comma-separated "
                                                                      "(instead of --from/--to/--steps).")] = None,
                   png: PngOpt = None, csv: CsvOpt = None, json_out: JsonOpt = False, plugin: PluginOpt = None,
-                  set_: SetOpt = None) -> None:
+                  set_: SetOpt = None, detail: DetailOpt = False) -> None:
     """Torque against axial preload (Fig. 11), with its components and log-slope."""
     from ..io.outputs import write_csv
     from ..reporting import plots
@@ -234,6 +258,14 @@ def sweep_preload(config: ConfigArg = None,
                                                                               comments=csv_identity(r)),
                png=outs["--png"], plot=plots.plot_sweep_preload):
         return
+    from ..reporting.headlines import sweep_preload_headline
+    con = console()
+    h = sweep_preload_headline(r)
+    headline(con, f"{r['joint']}: torque vs axial preload ({len(preloads)} preloads)", h["items"], h["notes"])
+    if not detail:
+        detail_hint(con, "the table of every preload (components, log-slope, p0, K_a, flags)")
+        said_written(con, plot=outs["--png"], CSV=outs["--csv"])
+        return
     comps = list(r["components_Nm"])
     flagged = any(r["flags"])
     free = r["contact_angle"] == "free"
@@ -245,7 +277,6 @@ def sweep_preload(config: ConfigArg = None,
              sig(float(r["axial_stiffness_N_per_m"][i]) * 1e-6)]
             + ([", ".join(r["violates"][i]) or "none"] if limited else [])
             + ([_flag_text(r["flags"][i])] if flagged else []) for i, f in enumerate(preloads)]
-    con = console()
     show(con, f"{r['joint']}: torque vs axial preload",
          [Column("preload", "N", key=True), Column("torque", "N*m"), Column("torque", "oz-in"), Column("T/(n_b P r_b)"),
           *[Column(c, "N*m") for c in comps], Column("d ln T/d ln F"),
@@ -274,7 +305,8 @@ def optimize_beta(config: ConfigArg = None,
                                                                 "angle (first preload scale; and the preload when the "
                                                                 "objective sets it) to this TOML.")] = None,
                   force: Annotated[bool, typer.Option("--force", help="Allow --write onto the input file.")] = False,
-                  json_out: JsonOpt = False, plugin: PluginOpt = None, set_: SetOpt = None) -> None:
+                  json_out: JsonOpt = False, plugin: PluginOpt = None, set_: SetOpt = None,
+                  detail: DetailOpt = False) -> None:
     """The contact angle that minimises an objective (default the paper's T/(n_b P r_b)), subject to [limits]."""
     from ..reporting.reports import optimize_report
     from ..studies.constrained import OBJECTIVES
@@ -314,6 +346,23 @@ def optimize_beta(config: ConfigArg = None,
         r["written_inputs"] = changes
     if deliver(r, json_out):
         return
+    from ..reporting.headlines import optimize_headline
+    con = console()
+    h = optimize_headline(r)
+    headline(con, f"{r['joint']}: contact angle minimising {objective}", h["items"], h["notes"])
+    for o in r["optima"]:
+        for note in o.get("notes", []):
+            say(con, note, "yellow")
+    if r["limits"] is not None:
+        m = first.get("margins") or {}
+        if m:
+            say(con, "margins at the optimum: " + ", ".join(f"{k} {100 * v:+.1f} %" for k, v in m.items()), "dim")
+    if write:
+        said_written(con, joint=write)
+        say(con, ", ".join(f"{k} = {v:.6g}" for k, v in r["written_inputs"].items()) + " in the written joint")
+    if not detail:
+        detail_hint(con, "the table of every optimum (where, active limit, p0, K_a) and the objective in full")
+        return
     free = r["contact_angle"] == "free"
     rows = []
     for o in r["optima"]:
@@ -330,11 +379,10 @@ def optimize_beta(config: ConfigArg = None,
                      if d else "-", sig(d.get("pair_axial_stiffness_N_per_um")) if d else "-",
                      f"{o['nominal_contact_angle_deg']:g}",
                      f"{o['nominal_above_optimum_pct']:+.1f} %" if "nominal_above_optimum_pct" in o else "-"])
-    con = console()
     what = "T/(n_b P r_b)" if objective == "nondimensional" else "T [N*m]"
     show(con, f"{r['joint']}: optimum contact angle ({objective})",
          [Column("preload (nominal)", "N", key=True), Column("preload at optimum", "N"),
-          Column("optimum free beta" if free else "optimum beta", "deg"),
+          Column(f"{objective} optimum free beta" if free else f"{objective} optimum beta", "deg"),
           *([Column("operating beta", "deg")] if free else []), Column(f"min {what}"),
           Column("T at optimum", "N*m"), Column("where", numeric=False), Column("active limit", numeric=False),
           Column("p0", "GPa"), Column("pair K_a", "N/um"), Column("nominal beta", "deg"),
@@ -342,16 +390,6 @@ def optimize_beta(config: ConfigArg = None,
     say(con, f"minimised: {r['objective']}", "dim")
     if first.get("target") is not None:
         say(con, f"held at {sig(first['target'], 5)} {first['target_unit']} ({first['target_source']})", "dim")
-    for o in r["optima"]:
-        for note in o.get("notes", []):
-            say(con, note, "yellow")
-    if r["limits"] is not None:
-        m = first.get("margins") or {}
-        if m:
-            say(con, "margins at the optimum: " + ", ".join(f"{k} {100 * v:+.1f} %" for k, v in m.items()), "dim")
-    if write:
-        said_written(con, joint=write)
-        say(con, ", ".join(f"{k} = {v:.6g}" for k, v in r["written_inputs"].items()) + " in the written joint")
 
 
 # ----------------------------------------------------------------------------- breakaway
@@ -377,19 +415,19 @@ def breakaway(config: ConfigArg = None,
     show_warnings(r["warnings"])
     if deliver(r, json_out):
         return
-    rows = [["predicted friction torque", f"{sci(r['torque_Nm'])}  ({sig(r['torque_ozin'])} oz-in)", "N*m"],
-            ["largest gravity torque r_cg m_j g", sci(r["gravity_torque_capacity_Nm"]), "N*m"],
-            ["predicted breakaway angle", sig(r["predicted_angle_deg"]) if r["breaks_away"] else "never", "deg"]]
+    from ..reporting.headlines import fmt_torque
+    con = console()
+    items = [("predicted breakaway angle", f"{sig(r['predicted_angle_deg'])} deg (Eq. 41)" if r["breaks_away"]
+              else "never: the friction exceeds the largest gravity torque"),
+             ("predicted friction torque", fmt_torque(r["torque_Nm"])),
+             ("gravity torque capacity", f"{sci(r['gravity_torque_capacity_Nm'])} N*m (r_cg m_j g)")]
     if "measured_torque_Nm" in r:
         m = r["measured_angles_deg"]
-        rows += [["measured angles: n / mean / std", f"{m['n']} / {m['mean']:.4g} / {sig(m['std'], 3)}", "deg"],
-                 ["measured angles: min / max", f"{m['min']:.4g} / {m['max']:.4g}", "deg"],
-                 ["measured torque (at mean angle)", f"{sci(r['measured_torque_Nm'])}  "
-                                                     f"({sig(r['measured_torque_ozin'])} oz-in)", "N*m"],
-                 ["model error (predicted - measured)/measured", f"{r['error_pct']:+.1f}", "%"]]
-    con = console()
-    show(con, f"{r['joint']}: gravity breakaway test (Eq. 41)", [Column("quantity", numeric=False, key=True),
-                                                                 Column("value"), Column("unit", numeric=False)], rows)
+        items += [("measured angle", f"mean {m['mean']:.4g} deg over {m['n']} trial(s)"
+                   + (f", sd {sig(m['std'], 3)} deg, {m['min']:.4g} to {m['max']:.4g} deg" if m["n"] > 1 else "")),
+                  ("measured torque", fmt_torque(r["measured_torque_Nm"]) + " (at the mean angle)"),
+                  ("model error", f"{r['error_pct']:+.1f} % (predicted - measured)/measured")]
+    headline(con, f"{r['joint']}: gravity breakaway test (Eq. 41)", items)
     if not r["breaks_away"]:
         say(con, r["message"], "yellow")
 
@@ -400,27 +438,42 @@ def breakaway(config: ConfigArg = None,
 @guarded
 def torque_map(config: ConfigArg = None,
                beta: Annotated[str, typer.Option("--beta", help="Contact angles FROM:TO:N [deg].")] = "5:45:161",
-               preload: Annotated[str, typer.Option("--preload", help="Axial preloads FROM:TO:N [N].")] = "20:440:85",
+               preload: Annotated[Optional[str], typer.Option("--preload", help="Axial preloads FROM:TO:N [N] "
+                                                              "(default: F/4 to 4F, 81 points, centred on the "
+                                                              "joint's own preload F).",
+                                                              show_default=False)] = None,
                png: PngOpt = None, csv: CsvOpt = None, json_out: JsonOpt = False, plugin: PluginOpt = None,
-               set_: SetOpt = None) -> None:
+               set_: SetOpt = None, detail: DetailOpt = False) -> None:
     """Dense torque map over contact angle x preload, with the minimum-friction angle traced at each preload."""
     from ..io.outputs import write_csv_blocks
     from ..reporting import plots_design
     from ..reporting.reports import csv_identity, map_csv_blocks, map_report, map_stream_keys, map_summary
     from ..spec import INPUTS
+    from ..reporting.headlines import default_preload_range, map_headline
     betas = parse_range(beta, "--beta", 0.0, 90.0)
-    loads = parse_range(preload, "--preload", 0.0, None)
-    INPUTS["axial_preload_N"].check(float(loads[-1]), "--preload ")
-    if betas.size * loads.size > MAX_MAP_POINTS:
-        raise typer.BadParameter(f"{betas.size} x {loads.size} points exceeds the cap of {MAX_MAP_POINTS:,}",
-                                 param_hint="--beta/--preload")
+    if preload is not None:
+        loads = parse_range(preload, "--preload", 0.0, None)
+        INPUTS["axial_preload_N"].check(float(loads[-1]), "--preload ")
+        if betas.size * loads.size > MAX_MAP_POINTS:
+            raise typer.BadParameter(f"{betas.size} x {loads.size} points exceeds the cap of {MAX_MAP_POINTS:,}",
+                                     param_hint="--beta/--preload")
     joint = load(config, plugin, set_)
+    if preload is None:
+        loads = parse_range(default_preload_range(float(joint.inputs["axial_preload_N"])), "--preload", 0.0, None)
     outs = check({"--png": png, "--csv": csv}, [config], joint, plots=["--png"], json_out=json_out)
     r = map_report(joint, betas, loads)
     show_warnings(r["warnings"])
     if deliver(r, json_out, csv=outs["--csv"],
                write_csv=lambda path: write_csv_blocks(path, *map_csv_blocks(r), comments=csv_identity(r)),
                png=outs["--png"], plot=plots_design.plot_design_map, stream_keys=map_stream_keys(r)):
+        return
+    con = console()
+    h = map_headline(r)
+    headline(con, f"{r['joint']}: torque map over contact angle x preload", h["items"], h["notes"])
+    if not detail:
+        detail_hint(con, "the table of 9 preloads across the map (nondimensional optimum, torque, p0 and K_a at the "
+                         "nominal angle)")
+        said_written(con, plot=outs["--png"], CSV=outs["--csv"])
         return
     limited = "feasible" in r
     rows = [[sig(row["axial_preload_N"]), f"{row['optimum_angle_deg']:.2f}" if row["optimum_angle_deg"] is not None
@@ -431,10 +484,11 @@ def torque_map(config: ConfigArg = None,
             + ([f"{row['constrained_optimum_angle_deg']:.2f}" if row["constrained_optimum_angle_deg"] is not None
                 else "none feasible", row["active_constraint"] or "none"] if limited else [])
             for row in map_summary(r)]
-    con = console()
     angle = "free beta" if r["contact_angle"] == "free" else "beta"
-    show(con, f"{r['joint']}: {betas.size} x {loads.size} torque map; optimum = min of T/(n_b P r_b) at each preload",
-         [Column("preload", "N", key=True), Column(f"optimum {angle}", "deg"), Column("T/(n_b P r_b) at optimum"),
+    show(con, f"{r['joint']}: {betas.size} x {loads.size} torque map; nondimensional optimum = min of T/(n_b P r_b) "
+              f"at each preload",
+         [Column("preload", "N", key=True), Column(f"nondim. optimum {angle}", "deg"),
+          Column("T/(n_b P r_b) at optimum"),
           Column(f"T/(n_b P r_b) at nominal {angle}"), Column(f"T at nominal {angle}", "N*m"),
           Column("p0 at nominal", "GPa"), Column("pair K_a at nominal", "N/um")]
          + ([Column(f"feasible optimum {angle}", "deg"), Column("bounded by", numeric=False)] if limited else []), rows)
@@ -443,10 +497,6 @@ def torque_map(config: ConfigArg = None,
             "dim")
         best = r.get("least_torque_optimum")
         if best and best["contact_angle_deg"] is not None:
-            say(con, f"least torque meeting [limits] on this angle range: {best['torque_Nm']:.4e} N*m at "
-                     f"{best['contact_angle_deg']:.2f} deg and {best['axial_preload_N']:.4g} N (preload set by "
-                     f"{best['preload_set_by']}; active: {', '.join(best['active_constraints']) or 'none'}); "
-                     f"optimize-beta --objective least-torque gives it with its margins")
-        elif best:
-            say(con, "no point of this map meets every [limits] check", "yellow")
+            say(con, f"least torque meeting [limits]: preload set by {best['preload_set_by']}; optimize-beta "
+                     f"--objective least-torque gives it with its margins", "dim")
     said_written(con, plot=outs["--png"], CSV=outs["--csv"])
