@@ -43,6 +43,6 @@ def test_warm_start_finds_the_cold_start_optimum(seed, effect, params, monkeypat
     monkeypatch.setattr(F, "WARM_START_ROWS", 10 ** 9)
     cold = F.fit(Problem(p.joint, p.data, declared=p.declared), [eff])
     assert warm.values[0] == pytest.approx(cold.values[0], abs=0.01 * cold.stderr[0])
-    assert warm.rss == pytest.approx(cold.rss, rel=1e-9)
+    assert warm.rss == pytest.approx(cold.rss, rel=1e-7)  # least squares stops at a 1e-8 relative change of the cost
     planted_value = next(iter(params.values()))
     assert abs(warm.values[0] - planted_value) < 4 * warm.stderr[0]

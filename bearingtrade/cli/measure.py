@@ -30,6 +30,21 @@ RobustOpt = Annotated[bool, typer.Option("--robust", help="Find outlier rows wit
 DataArg = Annotated[Path, typer.Argument(help="Measurement CSV (torque_Nm, torque_ozin or breakaway_deg, plus "
                                          "input and condition columns).", show_default=False)]
 ConfigReq = Annotated[Path, typer.Argument(help="Joint TOML file.", show_default=False)]
+ExcludeOpt = Annotated[Optional[list[str]], typer.Option(
+    "--exclude", help="Leave out data lines, as the editor numbers them: 12, 12,15 or 20-25 (repeatable); an "
+    "optional reason after a colon, e.g. '14:gauge bumped'. Every line left out is listed with its reason.",
+    show_default=False)]
+DropBlocksOpt = Annotated[bool, typer.Option("--drop-repeated-blocks", help="Leave out blocks of 3 or more lines "
+                                             "that repeat an earlier block exactly, in order (a copy-paste slip; "
+                                             "by default they are warned of and kept).")]
+ResolutionOpt = Annotated[Optional[float], typer.Option(
+    "--resolution", help="The torque gauge's reading step [N*m], e.g. 1e-4: its rounding, step/sqrt(12), enters "
+    "the noise floor (default: [measurement] resolution_Nm, else detected when every reading is a multiple of one "
+    "step).", show_default=False)]
+ReplicateTolOpt = Annotated[Optional[list[str]], typer.Option(
+    "--replicate-tol", help="COLUMN=TOL (repeatable): rows whose condition COLUMN differs by at most TOL [the "
+    "column's unit] count as the same setting when replicates are found, e.g. temperature_C=0.2.",
+    show_default=False)]
 RowsCsvOpt = Annotated[Optional[Path], typer.Option("--csv", help="Write the per-row predictions and residuals "
                                                     "(error = predicted - measured) as CSV to this file ('-' for "
                                                     "stdout).", show_default=False)]
@@ -43,7 +58,46 @@ def _swapped_hint(config: Path, data: Path) -> None:
                                 f"TOML first, then the data CSV")
 
 
-def _problem(config, data, plugin, error_model, sigma=None, sets=None, delimiter=None, decimal=None):
+def _parse_exclude(items) -> dict[int, str]:
+    """--exclude values: line numbers and ranges, comma-separated, with an optional ':reason'."""
+    out: dict[int, str] = {}
+    for item in items or []:
+        spec, _, why = item.partition(":")
+        why = why.strip() or "--exclude"
+        for part in spec.split(","):
+            part = part.strip()
+            lo, dash, hi = part.partition("-")
+            try:
+                a, b = int(lo), int(hi if dash else lo)
+            except ValueError:
+                raise typer.BadParameter(f"{item!r}: give line numbers or ranges, e.g. 12, 12,15 or 20-25 "
+                                         f"(optionally ':reason')", param_hint="--exclude") from None
+            if a < 1 or b < a or b - a > 10**7:
+                raise typer.BadParameter(f"{item!r}: {part!r} is not a line range (first line 1, first <= last)",
+                                         param_hint="--exclude")
+            for ln in range(a, b + 1):
+                out[ln] = why if why != "--exclude" else "--exclude"
+    return out
+
+
+def _parse_tol(items) -> dict[str, float]:
+    import math
+    out = {}
+    for item in items or []:
+        name, eq, val = item.partition("=")
+        try:
+            t = float(val)
+        except ValueError:
+            t = math.nan
+        if not eq or not name.strip() or not (math.isfinite(t) and t > 0):
+            raise typer.BadParameter(f"{item!r}: give COLUMN=TOL with a tolerance > 0 in the column's unit, e.g. "
+                                     f"temperature_C=0.2", param_hint="--replicate-tol")
+        out[name.strip()] = t
+    return out
+
+
+def _problem(config, data, plugin, error_model, sigma=None, sets=None, delimiter=None, decimal=None,
+             exclude=None, drop_blocks=False, resolution=None, replicate_tol=None):
     from ..fitting.noise import declared_from_text
     from ..fitting.problem import ERROR_MODELS, Problem
     from ..io.measurements import read_measurements
@@ -53,6 +107,17 @@ def _problem(config, data, plugin, error_model, sigma=None, sets=None, delimiter
     declared = declared_from_text(sigma) if sigma is not None else None
     joint = load(config, plugin, sets)
     d = read_measurements(data, joint, delimiter=delimiter, decimal=decimal)
+    import math
+    if resolution is not None and not (math.isfinite(resolution) and 0 < resolution < 1e3):
+        raise typer.BadParameter(f"{resolution!r}: the gauge's reading step in N*m, > 0 (e.g. 1e-4)",
+                                 param_hint="--resolution")
+    d.exclude = _parse_exclude(exclude)
+    unknown = sorted(set(d.exclude) - set(int(v) for v in d.lines))
+    if unknown:
+        raise typer.BadParameter(f"line(s) {', '.join(map(str, unknown[:10]))} of {data} are not data rows "
+                                 f"(data rows are lines {int(d.lines[0])}-{int(d.lines[-1])}, less comments and blanks)",
+                                 param_hint="--exclude")
+    d.drop_repeated_blocks, d.resolution_Nm, d.replicate_tol = drop_blocks, resolution, _parse_tol(replicate_tol)
     for n in d.notes:
         warn(f"{data}: {n}")
     prob = Problem(joint, d, error_model, declared)
@@ -72,6 +137,10 @@ def _print_preamble(con, r) -> None:
                                                              if r["rows_in_file"] != r["n"] else "")
         + f", error model {r['error_model']}; error = predicted - measured", "bold")
     say(con, f"noise floor: {r['noise']['text']}")
+    if r.get("excluded"):
+        shown = "; ".join(f"line {e['line']}: {e['reason']}" for e in r["excluded"][:10])
+        more = f"; and {len(r['excluded']) - 10} more (listed in --json)" if len(r["excluded"]) > 10 else ""
+        say(con, f"rows: {r['rows_in_file']} in the file, {len(r['excluded'])} left out ({shown}{more}), n = {r['n']}")
     for f in r["noise"]["findings"]:
         say(con, f"noise floor: {f}", "yellow")
     if r.get("fitted_note"):
@@ -137,11 +206,14 @@ def effects(plugin: PluginOpt = None, json_out: JsonOpt = False,
 @guarded
 def compare(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: PngOpt = None, csv: RowsCsvOpt = None,
             plugin: PluginOpt = None, error_model: ErrorModelOpt = "auto", sigma: SigmaOpt = None,
-            set_: SetOpt = None, delimiter: DelimiterOpt = None, decimal: DecimalOpt = None) -> None:
+            set_: SetOpt = None, delimiter: DelimiterOpt = None, decimal: DecimalOpt = None,
+            exclude: ExcludeOpt = None, drop_repeated_blocks: DropBlocksOpt = False,
+            resolution: ResolutionOpt = None, replicate_tol: ReplicateTolOpt = None) -> None:
     """Compare the model with measurements: errors, noise floor, lack of fit, residual structure, outliers."""
     from ..fitting.compare import compare as run_compare
     from ..reporting import plots
-    prob = _problem(config, data, plugin, error_model, sigma, set_, delimiter, decimal)
+    prob = _problem(config, data, plugin, error_model, sigma, set_, delimiter, decimal, exclude,
+                    drop_repeated_blocks, resolution, replicate_tol)
     outs = check({"--png": png, "--csv": csv}, [config, data], prob.joint, plots=["--png"], json_out=json_out)
     r = run_compare(prob)
     if deliver(r, json_out, csv=outs["--csv"], write_csv=lambda path: _write_rows(path, r["rows"], r),
@@ -202,12 +274,14 @@ def _param_text(values: dict, errors: dict, at_bound=()) -> str:
 def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: PngOpt = None, csv: RowsCsvOpt = None,
              plugin: PluginOpt = None, error_model: ErrorModelOpt = "auto", sigma: SigmaOpt = None,
              robust: RobustOpt = False, set_: SetOpt = None, delimiter: DelimiterOpt = None,
-             decimal: DecimalOpt = None) -> None:
+             decimal: DecimalOpt = None, exclude: ExcludeOpt = None, drop_repeated_blocks: DropBlocksOpt = False,
+             resolution: ResolutionOpt = None, replicate_tol: ReplicateTolOpt = None) -> None:
     """Fit every candidate effect the data can test, rank them by BIC, test what remains, and give a verdict."""
     from ..fitting.diagnose import diagnose as run_diagnose
     from ..fitting.noise import fmt_p
     from ..reporting import plots
-    prob = _problem(config, data, plugin, error_model, sigma, set_, delimiter, decimal)
+    prob = _problem(config, data, plugin, error_model, sigma, set_, delimiter, decimal, exclude,
+                    drop_repeated_blocks, resolution, replicate_tol)
     outs = check({"--png": png, "--csv": csv}, [config, data], prob.joint, plots=["--png"], json_out=json_out)
     r = run_diagnose(prob, robust=robust)
     if deliver(r, json_out, csv=outs["--csv"], write_csv=lambda path: _write_rows(path, r["rows"], r),
@@ -252,7 +326,9 @@ def fit(config: ConfigReq, data: DataArg,
                                                     "TOML at their values (default: refit them too).")] = False,
         json_out: JsonOpt = False, png: PngOpt = None, csv: RowsCsvOpt = None, plugin: PluginOpt = None,
         error_model: ErrorModelOpt = "auto", sigma: SigmaOpt = None, robust: RobustOpt = False,
-        set_: SetOpt = None, delimiter: DelimiterOpt = None, decimal: DecimalOpt = None) -> None:
+        set_: SetOpt = None, delimiter: DelimiterOpt = None, decimal: DecimalOpt = None,
+        exclude: ExcludeOpt = None, drop_repeated_blocks: DropBlocksOpt = False,
+        resolution: ResolutionOpt = None, replicate_tol: ReplicateTolOpt = None) -> None:
     """Fit effects and/or config inputs to measurements (bounded least squares) and show the error fall.
 
     Effects already in the TOML are refitted together with the new ones (as diagnose does),
@@ -263,7 +339,8 @@ def fit(config: ConfigReq, data: DataArg,
     from ..reporting import plots
     if not with_ and not free:
         raise typer.BadParameter("name at least one --with EFFECT or --free INPUT", param_hint="--with/--free")
-    prob = _problem(config, data, plugin, error_model, sigma, set_, delimiter, decimal)
+    prob = _problem(config, data, plugin, error_model, sigma, set_, delimiter, decimal, exclude,
+                    drop_repeated_blocks, resolution, replicate_tol)
     outs = check({"--write": write, "--png": png, "--csv": csv}, [config, data], prob.joint,
                  force=["--write"] if force else [], plots=["--png"], json_out=json_out)
     write = outs["--write"]

@@ -20,6 +20,7 @@ from ..model.checks import lost_preload_warning, preload_lost
 from ..spec import INPUTS
 from .noise import LACK_OF_FIT_ALPHA
 from .problem import Problem
+from . import noise as noise_mod
 from .residuals import residual_structure
 
 PERIODIC_COLUMNS = ("rotation_deg", "angle_deg")
@@ -47,18 +48,84 @@ def structure_rows(problem: Problem) -> np.ndarray | None:
     return got[1]
 
 
+#: When replicate readings coincide at least noise.TIED_SHARE of the time (a gauge whose step is coarse for the
+#: noise), the structure tests run on the settings' mean residuals: ties within a setting are the gauge's
+#: rounding, and rank tests would read the rounding of each setting as structure.
+
+
+def _collapsed(problem: Problem, z: np.ndarray):
+    """The mean standardized residual of each setting (times sqrt(n_g): unit variance), and its columns."""
+    g = np.asarray(problem.groups, dtype=np.int64)
+    m = int(g.max()) + 1
+    counts = np.bincount(g, minlength=m)
+    zc = np.bincount(g, weights=z, minlength=m) / counts * np.sqrt(counts)
+    first = np.full(m, g.size)
+    np.minimum.at(first, g, np.arange(g.size))
+    cols = {}
+    for c, v in problem.columns.items():
+        v = np.broadcast_to(v, (problem.n,))
+        cols[c] = (np.bincount(g, weights=v, minlength=m) / counts if c in problem.index_columns else v[first])
+    order = np.argsort(first)  # settings in the order they first appear (drift reads that order)
+    return zc[order], {c: v[order] for c, v in cols.items()}
+
+
 def structure(problem: Problem, pred: np.ndarray, k: int = 0):
     """Residual-structure tests of a model's residual (standardized by the noise floor)."""
     z = problem.standardized(pred, k)
-    sel = structure_rows(problem)
-    columns = problem.columns if sel is None else {c: np.broadcast_to(v, (problem.n,))[sel]
-                                                    for c, v in problem.columns.items()}
-    report = residual_structure(columns, z if sel is None else z[sel], periodic=PERIODIC_COLUMNS,
+    collapse = False
+    if getattr(problem, "resolution", None) and problem.floor.pure is not None:
+        share = noise_mod.equal_reading_share(problem.groups, problem.y)
+        collapse = share is not None and share >= noise_mod.TIED_SHARE
+    sel = None if collapse else structure_rows(problem)
+    if collapse:
+        zs, columns = _collapsed(problem, z)
+    else:
+        columns = problem.columns if sel is None else {c: np.broadcast_to(v, (problem.n,))[sel]
+                                                        for c, v in problem.columns.items()}
+        zs = z if sel is None else z[sel]
+    index = [c for c in getattr(problem, "index_columns", []) if c in columns]
+    conditions = {c: v for c, v in columns.items() if c not in index}
+    report = residual_structure(conditions, zs, periodic=PERIODIC_COLUMNS,
                                 sigma_known=problem.known_scale or problem.floor.pure is not None)
+    if index:
+        _drift(report, {c: columns[c] for c in index}, zs)
+    if collapse:
+        report.method += (f"; on the {zs.size} settings' mean residuals: replicate readings coincide "
+                          f"(gauge step {problem.resolution['step_Nm']:.3g} N*m), and the rounding of each "
+                          f"setting is not structure")
     if sel is not None:
         report.method += (f"; on a random subsample of {STRUCTURE_ROWS} of the {problem.n} rows (seed "
                           f"{STRUCTURE_SEED}): independent rows beyond that add no useful power")
     return report
+
+
+def _drift(report, index: dict, z: np.ndarray) -> None:
+    """Add a drift test per index column (a trial or run number): lag-1 serial correlation in its order.
+
+    An index orders the rows in time; it is not a test condition, so it gets no Kruskal-Wallis or
+    interaction test and defines no sweeps. The Holm adjustment is redone over every test run.
+    """
+    from .residuals import holm_adjust, serial_correlation
+    for name, x in index.items():
+        keep = np.isfinite(z)
+        got = serial_correlation(np.asarray(x, dtype=float)[keep], z[keep])
+        if isinstance(got, str):
+            report.skipped.append({"test": "drift", "columns": [name], "reason": got})
+            continue
+        got = {"test": "drift", "columns": [name], **got}
+        report.findings.append(got)
+    if not report.findings:
+        return
+    adj = holm_adjust([f["p_value"] for f in report.findings])
+    for f, pa in zip(report.findings, adj):
+        f["p_adjusted"] = float(pa)
+        f["significant"] = bool(pa <= report.family_alpha)
+        if f["test"] == "drift":
+            rho = f.get("statistic")
+            f["sentence"] = (f"the residual drifts with {f['columns'][0]} (the row order): lag-1 correlation "
+                             f"{rho:.2g} in {f['columns'][0]} order, p = {f['p_value']:.2g}" if f["significant"] else
+                             f"no drift with {f['columns'][0]} (lag-1 correlation {rho:.2g}, p = {f['p_value']:.2g})")
+    report.findings.sort(key=lambda f: (f["p_adjusted"], f["p_value"]))
 
 
 def row_table(problem: Problem, pred: np.ndarray, k: int = 0, outlier_index=()) -> dict[str, np.ndarray]:

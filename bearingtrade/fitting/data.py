@@ -28,6 +28,14 @@ class Measurements:
     gravity_capacity_Nm: np.ndarray | None = None
     #: the rig trace these rows come from (:class:`bearingtrade.io.traces.Trace`), or None for a table
     trace: Any = None
+    #: the user's choices about rows (CLI options): lines to leave out, with the reason said for each
+    #: (``--exclude``); leave out blocks that repeat an earlier block (``--drop-repeated-blocks``); the
+    #: gauge's reading step [N*m] (``--resolution``, over ``[measurement] resolution_Nm``); condition
+    #: columns grouped within a tolerance when replicates are found (``--replicate-tol``)
+    exclude: dict[int, str] = field(default_factory=dict)
+    drop_repeated_blocks: bool = False
+    resolution_Nm: float | None = None
+    replicate_tol: dict[str, float] = field(default_factory=dict)
 
     @property
     def n(self) -> int:

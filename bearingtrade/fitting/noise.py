@@ -13,8 +13,11 @@ how large that noise is. It can come from four places, stated in every report:
 ``replicates``
     rows with identical inputs and conditions but their own readings give a pure-error
     variance with ``sum(n_g - 1)`` degrees of freedom (Draper & Smith, *Applied Regression
-    Analysis*, 3rd ed. 1998, sec. 2.1). Rows identical in their reading too are flagged as
-    likely duplicated entries and counted once, not as replicates.
+    Analysis*, 3rd ed. 1998, sec. 2.1). Every row counts, also rows whose readings are equal:
+    a gauge that reads in steps gives equal readings at one setting, and they are data. A
+    gauge's reading step ``q`` (declared, or detected when every reading is a multiple of one
+    step) adds its rounding variance ``q^2/12`` (a uniform error of +/- q/2; Sheppard, 1898) to
+    the floor, so a group whose readings are all equal never makes the pure error zero.
 ``none``
     nothing says how large the noise is: it can only be estimated from the misfit of the
     model itself, so no goodness-of-fit test is possible and no report may say "within noise".
@@ -184,29 +187,142 @@ def setting_groups(columns: Mapping[str, np.ndarray], n: int) -> np.ndarray:
     return got if got is not None else _codes(_combined_codes(cols, n))[0]
 
 
-def duplicate_rows(groups: np.ndarray, readings: np.ndarray) -> np.ndarray:
-    """Index of the first identical row for each row that repeats an earlier one exactly, else -1.
+#: Reading steps tried, per decade: the gauge steps instruments use (1, 2 or 5 units of a digit).
+STEP_MANTISSAS = (5.0, 2.0, 1.0)
+#: Steps below this fraction of the largest reading are print precision, not a gauge's step.
+STEP_MIN_RELATIVE = 1e-6
+#: A reading is a multiple of a step when reading/step is within this of an integer (float error).
+STEP_FLOAT_TOL = 1e-6
 
-    "Identical" means the same setting (group) and the same reading: such rows are most likely
-    an entry copied twice, and they carry no information about the noise.
+
+def reading_step(readings: np.ndarray) -> float | None:
+    """The step every reading is a multiple of (1, 2 or 5 x 10^k, the largest that fits), else None.
+
+    Readings parsed from text are multiples of their last printed digit only to float error
+    (0.0123 / 1e-4 = 122.99999999999999), so "a multiple" means within :data:`STEP_FLOAT_TOL` of
+    an integer. Steps finer than :data:`STEP_MIN_RELATIVE` of the largest reading are print
+    precision, not a gauge: None. Fewer than 3 distinct readings cannot show a step: None.
     """
-    n = readings.size
-    out = np.full(n, -1)
-    if n == 0:
-        return out
-    groups = np.asarray(groups, dtype=np.int64)
-    if int(groups.max()) + 1 == n:  # every setting is distinct: nothing can repeat
-        return out
-    key = _combined_codes([groups, np.asarray(readings, dtype=float)], n)
-    order = np.argsort(key, kind="stable")
-    ks = key[order]
-    new = np.ones(n, dtype=bool)
-    new[1:] = ks[1:] != ks[:-1]
-    first_of_run = order[np.maximum.accumulate(np.where(new, np.arange(n), 0))]
-    firsts = np.empty(n, dtype=np.int64)
-    firsts[order] = first_of_run
-    dup = firsts != np.arange(n)
-    out[dup] = firsts[dup]
+    v = np.abs(np.asarray(readings, dtype=float))
+    v = v[np.isfinite(v)]
+    top = float(v.max()) if v.size else 0.0
+    if top <= 0 or np.unique(v[: 10000]).size < 3:
+        return None
+    k_hi = math.floor(math.log10(top))
+    floor = STEP_MIN_RELATIVE * top
+    for k in range(k_hi, k_hi - 12, -1):
+        for m in STEP_MANTISSAS:
+            step = m * 10.0 ** k
+            if step < floor:
+                return None
+            q = v / step
+            if np.all(np.abs(q - np.rint(q)) <= STEP_FLOAT_TOL * np.maximum(q, 1.0)):
+                return step if np.unique(np.rint(q[: 10000])).size >= 3 else None
+    return None
+
+
+def index_like(name: str, values: np.ndarray) -> bool:
+    """A column that numbers trials, runs or samples: integers that never decrease in file order.
+
+    Strictly increasing integers are an index whatever the column's name; integers that only
+    never decrease (1, 1, 2, 2, ...) are an index when the name says so (``trial``, ``run``,
+    ``sample``, ``index``, ``id``, ``seq``, ``no``, ``number``, ``rep`` ...). Such a column orders the rows in
+    time: it is tested for drift, and it does not make repeated settings distinct.
+    """
+    x = np.asarray(values, dtype=float)
+    if x.size < 3 or not np.all(np.isfinite(x)) or np.any(x != np.rint(x)):
+        return False
+    d = np.diff(x)
+    if np.any(d < 0) or not np.any(d > 0):
+        return False
+    return bool(np.all(d > 0) or _INDEX_NAME.search(name.lower()))
+
+
+_INDEX_NAME = re.compile(r"(^|_)(trial|trials|run|runs|sample|samples|index|idx|id|seq|sequence|no|nr|num|number|"
+                         r"count|rep|repeat|replicate|order|cycle|pass|test)(_|$|\d)")
+
+
+def within_tolerance(values: np.ndarray, tol: float) -> np.ndarray:
+    """Values grouped within ``tol``: sorted values split where a gap exceeds ``tol``; each gets its group's mean.
+
+    The user's explicit choice (``--replicate-tol``) for a condition logged with more digits than it varies.
+    """
+    x = np.asarray(values, dtype=float)
+    order = np.argsort(x, kind="stable")
+    xs = x[order]
+    cut = np.concatenate([[True], np.diff(xs) > tol])
+    code = np.cumsum(cut) - 1
+    means = np.bincount(code, weights=xs) / np.bincount(code)
+    out = np.empty_like(x)
+    out[order] = means[code]
+    return out
+
+
+def blocking_columns(columns: Mapping[str, np.ndarray], n: int) -> list[str]:
+    """With no setting repeated: the columns without which some rows would repeat a setting."""
+    out = []
+    for name in columns:
+        rest = {k: v for k, v in columns.items() if k != name}
+        g = setting_groups(rest, n)
+        if rest and int(g.max()) + 1 < n:
+            out.append(name)
+    return out
+
+
+def equal_reading_share(groups: np.ndarray, readings: np.ndarray, skip: np.ndarray | None = None) -> float | None:
+    """Share of replicate readings equal to the one before them at the same setting (None: no replicates).
+
+    How often a gauge's replicates coincide by themselves: near 1 for a coarse step, near 0 for
+    readings with many digits. ``skip`` marks rows not counted (the blocks being judged).
+    """
+    g = np.asarray(groups, dtype=np.int64)
+    y = np.asarray(readings, dtype=float)
+    use = np.ones(g.size, dtype=bool) if skip is None else ~skip
+    g, y = g[use], y[use]
+    order = np.lexsort((np.arange(g.size), g))
+    same_group = g[order[1:]] == g[order[:-1]]
+    if not np.any(same_group):
+        return None
+    eq = y[order[1:]] == y[order[:-1]]
+    return float(np.mean(eq[same_group]))
+
+
+def repeated_blocks(columns: Mapping[str, np.ndarray], readings: np.ndarray, min_rows: int = 3) -> list[tuple[int, int, int]]:
+    """Blocks of at least ``min_rows`` consecutive rows equal, in order, to an earlier block (a copy-paste slip).
+
+    Returns ``(start, length, source_start)`` row indices, in file order. Rows equal in every
+    column and in the reading are found by one hash sort; a block is a run of rows each of which
+    repeats the row after the one the previous row repeats.
+    """
+    y = np.asarray(readings, dtype=float)
+    n = y.size
+    if n < 2 * min_rows:
+        return []
+    g = setting_groups({**columns, "\0reading": y}, n)
+    # the most recent earlier row with the same code: sort by (code, index)
+    order = np.lexsort((np.arange(n), g))
+    prev = np.full(n, -1, dtype=np.int64)
+    same = g[order[1:]] == g[order[:-1]]
+    prev[order[1:][same]] = order[:-1][same]
+    if not np.any(prev >= 0):
+        return []
+    # row i continues a block when row i-1 repeats row prev[i]-1, i.e. prev[i] == prev[i-1] + 1
+    cont = np.zeros(n, dtype=bool)
+    cont[1:] = (prev[1:] >= 0) & (prev[:-1] >= 0) & (prev[1:] == prev[:-1] + 1)
+    out = []
+    i = 0
+    starts = np.flatnonzero((prev >= 0) & ~cont)
+    for s0 in starts.tolist():
+        if s0 < i:
+            continue
+        e = s0 + 1
+        while e < n and cont[e]:
+            e += 1
+        src = int(prev[s0])
+        k = min(e - s0, s0 - src)  # the copy starts after its source ends: rows that repeat the row
+        if k >= min_rows:          # just before them are replicates read one after another, not a block
+            out.append((s0, k, src))
+        i = e
     return out
 
 
@@ -219,17 +335,30 @@ class PureError:
     groups: int
     #: a robust sd of the within-group deviations (a gross reading inflates ``variance``, not this)
     robust_sd: float | None = None
+    #: the part of ``ss`` that the gauge's reading step adds (its q^2/12 over the replicate dof)
+    resolution_ss: float = 0.0
+    #: when replicate readings mostly coincide, the rounding is shared by a setting's rows and does not
+    #: average out in its mean: the lack-of-fit mean square expects mean_g(n_g q_g^2/12) more (else 0)
+    shared_lof: float = 0.0
 
     @property
     def variance(self) -> float | None:
         return self.ss / self.dof if self.dof > 0 else None
 
 
-def pure_error(weighted_readings: np.ndarray, groups: np.ndarray) -> PureError:
+#: Replicate readings that coincide at least this often share their rounding (a step coarse for the noise).
+TIED_SHARE = 0.5
+
+
+def pure_error(weighted_readings: np.ndarray, groups: np.ndarray,
+               step_variance: np.ndarray | float = 0.0, shared: bool = False) -> PureError:
     """``SS_pe = sum_g sum_i (w_i - mean_g w)^2`` and its ``n - m`` degrees of freedom.
 
     ``weighted_readings`` are the readings divided by the row's noise scale, which is constant
     within a group, so the decomposition ``SS_resid = SS_pe + SS_lof`` is exact.
+    ``step_variance`` (per row or one value, in the same weighted units) is the gauge's
+    rounding variance q^2/12: its expected share of SS_pe, ``sum_i (1 - 1/n_g) q_i^2/12`` over
+    the replicate rows, is added, so readings that round to one value still leave a floor.
     """
     n = weighted_readings.size
     m = int(groups.max()) + 1 if n else 0
@@ -242,8 +371,16 @@ def pure_error(weighted_readings: np.ndarray, groups: np.ndarray) -> PureError:
     # var(w_i - mean_g) = sigma^2 (1 - 1/n_g): rescaled, the deviations of every replicate share one sd
     scaled = dev[rep] / np.sqrt(1.0 - 1.0 / counts[groups][rep])
     rsd = robust_scale(scaled) if scaled.size >= 4 else None
-    return PureError(ss=ss, dof=int(n - np.count_nonzero(counts)), groups=int(np.count_nonzero(counts)),
-                     robust_sd=rsd or None)
+    sv = np.broadcast_to(np.asarray(step_variance, dtype=float), (n,))
+    res_ss = float(np.sum((1.0 - 1.0 / counts[groups][rep]) * sv[rep])) if n else 0.0
+    if rsd is not None and res_ss > 0:
+        rsd = math.sqrt(rsd**2 + float(np.mean(sv[rep])))
+    shared_lof = 0.0
+    if shared and res_ss > 0:
+        per_group = np.bincount(groups, weights=sv, minlength=m)  # n_g q_g^2/12 per setting
+        shared_lof = float(np.mean(per_group[counts > 0]))
+    return PureError(ss=ss + res_ss, dof=int(n - np.count_nonzero(counts)), groups=int(np.count_nonzero(counts)),
+                     robust_sd=rsd or None, resolution_ss=res_ss, shared_lof=shared_lof)
 
 
 # ----------------------------------------------------------------------------- the floor
@@ -407,10 +544,13 @@ def lack_of_fit(rss: float, n: int, k: int, floor: NoiseFloor) -> Fitness:
     if dof_lof <= 0:
         return Fitness(None, None, None, None, None, None,
                        f"{pe.groups} distinct settings for {k} parameters: no lack-of-fit degrees of freedom left")
-    ss_lof = max(rss - pe.ss, 0.0)
+    ss_lof = max(rss - (pe.ss - pe.resolution_ss), 0.0)  # the decomposition is of the observed scatter
     if pe.ss <= 0:
         return Fitness(None, None, None, None, None, None, "the replicates agree exactly: no pure-error estimate")
-    f_stat = (ss_lof / dof_lof) / (pe.ss / pe.dof)
+    # the lack-of-fit mean square's expectation under the model: the scatter, plus the rounding a setting's
+    # rows share when the gauge's step is coarse for the noise (it does not average out in their mean)
+    denom = ((pe.ss - pe.resolution_ss) / pe.dof + pe.shared_lof) if pe.shared_lof else pe.ss / pe.dof
+    f_stat = (ss_lof / dof_lof) / denom
     p = float(special.fdtrc(dof_lof, pe.dof, f_stat))
     ratio = math.sqrt((rss / max(n - k, 1)) / (pe.ss / pe.dof))
     return Fitness("pure_error_F", float(f_stat), (dof_lof, pe.dof), p, p >= LACK_OF_FIT_ALPHA, ratio,

@@ -18,8 +18,12 @@ Error models (the *shape* of the noise across rows; stated in every report):
 
 The *level* of the noise comes from the :class:`~bearingtrade.fitting.noise.NoiseFloor`:
 known with ``sigma``; otherwise from replicates when the data repeat a setting; otherwise
-unknown. Rows that repeat an earlier row exactly (same setting and same reading) are counted
-once and listed: they are most likely copied entries, not independent readings.
+unknown. Every row counts: rows with the same setting are replicates whether or not their
+readings are equal (a gauge reads in steps). ``n`` is the data rows less the lines left out for a
+reason that is listed with each (``--exclude``, ``--drop-repeated-blocks``, a robust fit's
+outliers). A block of 3 or more lines that repeats an earlier block in order is warned of (a
+copy-paste slip?) and kept unless asked. The gauge's reading step (declared or detected) adds
+``q^2/12`` to the noise floor; see docs/rows-and-resolution.md.
 
 Residual sign, everywhere: ``error = predicted - measured``. Internally the weighted residual
 ``w = (measured - predicted) / scale`` is what least squares minimises.
@@ -90,10 +94,13 @@ class Problem:
         return super().__new__(cls)
 
     def __init__(self, joint, data, error_model: str = "auto", declared: DeclaredNoise | None = None,
-                 keep: np.ndarray | None = None):
+                 keep: np.ndarray | None = None, keep_reason: str = "left out (outlier of the robust fit)"):
         if error_model not in ERROR_MODELS:
             raise DataError(f"unknown error model {error_model!r}; choose one of {', '.join(ERROR_MODELS)}")
         declared = declared if declared is not None else getattr(joint, "measurement", None)
+        self.declared_resolution = float(getattr(declared, "resolution_Nm", 0.0) or 0.0) if declared else 0.0
+        if not self.declared_resolution:
+            self.declared_resolution = float(getattr(getattr(joint, "measurement", None), "resolution_Nm", 0.0) or 0.0)
         if declared is not None and declared.empty:
             declared = None
         self.joint, self.data, self.declared = joint, data, declared
@@ -101,23 +108,52 @@ class Problem:
         self.breakaway = data.angle_deg is not None
 
         all_columns = {k: np.broadcast_to(np.asarray(v, dtype=float), (data.n,)) for k, v in data.columns().items()}
-        groups_all = noise_mod.setting_groups(all_columns, data.n)
-        dup = noise_mod.duplicate_rows(groups_all, np.asarray(data.torque_Nm, dtype=float))
-        mask = dup < 0
+        #: condition columns that number trials/runs (an index): tested for drift, never a setting
+        self.index_columns = [k for k, v in data.conditions.items() if k not in data.overrides
+                              and noise_mod.index_like(k, np.asarray(v, dtype=float))]
+        grouping = {k: v for k, v in all_columns.items() if k not in self.index_columns}
+        tol = dict(getattr(data, "replicate_tol", {}) or {})
+        for k, t in tol.items():
+            if k not in grouping:
+                raise DataError(f"{data.path}: --replicate-tol {k}={t:g}: the data have no condition column {k!r} "
+                                f"(columns: {', '.join(all_columns) or 'none'})")
+            grouping[k] = noise_mod.within_tolerance(grouping[k], t)
+        y_all = np.asarray(data.torque_Nm, dtype=float)
+        lines_all = np.asarray(data.lines)
+        #: (first line, last line, first line of the earlier block it repeats, rows) of the blocks that
+        #: repeat an earlier block exactly and would hardly do so by chance (COPY_CHANCE)
+        self.repeated_blocks = self._copied_blocks(all_columns, grouping, y_all, lines_all) if data.trace is None else []
+        reasons: dict[int, str] = {}
+        for line, why in (getattr(data, "exclude", {}) or {}).items():
+            reasons[int(line)] = why
+        if getattr(data, "drop_repeated_blocks", False):
+            index_of = {int(v): i for i, v in enumerate(lines_all.tolist())}
+            for a, b, src, k in self.repeated_blocks:
+                i0 = index_of[a]
+                for j in range(k):
+                    reasons.setdefault(int(lines_all[i0 + j]),
+                                       f"repeats lines {src}-{src + (b - a)} (--drop-repeated-blocks)")
+        mask = np.ones(data.n, dtype=bool)
+        if reasons:
+            mask &= ~np.isin(lines_all, np.fromiter(reasons, dtype=np.int64))
         if keep is not None:
+            dropped = mask & ~np.asarray(keep, dtype=bool)
+            for i in np.flatnonzero(dropped).tolist():
+                reasons.setdefault(int(lines_all[i]), keep_reason)
             mask &= np.asarray(keep, dtype=bool)
         self.rows = np.nonzero(mask)[0]
-        #: (line, line it repeats exactly): counted once
-        self.duplicates = [(data.lines[i], data.lines[dup[i]]) for i in np.nonzero(dup >= 0)[0]]
-        self.excluded_lines = ([] if keep is None else
-                               [data.lines[i] for i in np.nonzero(~np.asarray(keep, dtype=bool))[0]])
+        self._keep_reason = keep_reason
+        #: every line left out, with its reason, in file order
+        present = set(lines_all.tolist()) if reasons else set()
+        self.excluded = sorted((ln, why) for ln, why in reasons.items() if ln in present)
+        self.excluded_lines = [ln for ln, _ in self.excluded]
         self.n = int(self.rows.size)
         if self.n == 0:
             raise DataError(f"{data.path}: no rows left to analyse")
         sel = slice(None) if self.n == data.n else self.rows  # every row kept: views, no copies
         self.lines = np.asarray(data.lines)[sel]
         self.columns = {k: v[sel] for k, v in all_columns.items()}
-        self.groups = (groups_all if self.n == data.n else noise_mod.setting_groups(self.columns, self.n))
+        self.groups = noise_mod.setting_groups({k: v[sel] for k, v in grouping.items()}, self.n)
         self.y = np.asarray(data.torque_Nm, dtype=float)[sel]
         # a config input (not a data column) is one number: a broadcast view, and a scalar for the model
         self.inputs = {k: (np.asarray(data.overrides[k], dtype=float)[sel] if k in data.overrides
@@ -133,11 +169,22 @@ class Problem:
         #: things the user should know about how the data meet the model (printed as warnings)
         self.notes: list[str] = fallback_notes(joint.effects, self.conditions, "the data do")
         self.notes += implausible_warnings(joint.inputs)
-        if self.duplicates:
-            shown = ", ".join(f"{a} (= line {b})" for a, b in self.duplicates[:5])
-            more = f" and {len(self.duplicates) - 5} more" if len(self.duplicates) > 5 else ""
-            self.notes.append(f"{len(self.duplicates)} row(s) repeat an earlier row exactly, setting and reading: "
-                              f"lines {shown}{more}. Likely duplicated entries: each is counted once")
+        for a, b, src, k in self.repeated_blocks:
+            kept = "left out (--drop-repeated-blocks)" if getattr(data, "drop_repeated_blocks", False) else \
+                "kept (--drop-repeated-blocks leaves such blocks out)"
+            self.notes.append(f"lines {a}-{b} repeat lines {src}-{src + (b - a)} exactly, in order ({k} rows, setting "
+                              f"and reading): a copy-paste slip? {kept}")
+        for ln, why in self.excluded[:20]:
+            if why != keep_reason:
+                self.notes.append(f"line {ln} excluded: {why}")
+        if len(self.excluded) > 20:
+            self.notes.append(f"{len(self.excluded) - 20} more line(s) excluded (all are listed in the JSON)")
+        for k in self.index_columns:
+            self.notes.append(f"column {k!r} numbers the rows (an increasing integer index): it is tested for drift, "
+                              f"not taken as a test condition, and rows that differ only in it are replicates")
+        if tol:
+            self.notes.append("replicates grouped within " + ", ".join(f"{k} +/- {t:g}" for k, t in tol.items())
+                              + " (--replicate-tol)")
         self._choose_error_model(error_model)
 
     # ------------------------------------------------------------------ error model and floor
@@ -200,11 +247,21 @@ class Problem:
             self.scale = np.ones_like(y)
         if np.any(self.scale <= 0) or not np.all(np.isfinite(self.scale)):
             raise DataError(f"{data.path}: the {error_model} error model gives a zero or non-finite noise scale")
+        step, step_source = self._reading_step()
+        #: the gauge's reading step [N*m] and where it comes from ("declared", "--resolution", "detected"), or None
+        self.resolution = {"step_Nm": step, "source": step_source, "sigma_Nm": step / math.sqrt(12.0)} if step else None
+        step_var = (step**2 / 12.0) if step else 0.0
+        if step and self.known_scale:  # a known sigma and the rounding add in quadrature, row by row
+            self.scale = np.sqrt(self.scale**2 + step_var)
 
         # replicate pure error, in the weighted units (scale constant within a group for all but
         # per-reading sigmas, where the group's mean sigma is used)
         wscale = self.scale if error_model != "sigma" else self._group_mean(self.scale)
-        pe = noise_mod.pure_error(y / wscale, self.groups)
+        # the rounding is in the replicates' scatter already; with no known sigma it is added, so that
+        # readings that round to one value still leave a floor (with a known sigma it is in the scale)
+        tied = bool(step) and (noise_mod.equal_reading_share(self.groups, y) or 0.0) >= noise_mod.TIED_SHARE
+        pe = noise_mod.pure_error(y / wscale, self.groups, 0.0 if self.known_scale else step_var / wscale**2,
+                                  shared=tied)
         pure = pe if pe.dof >= 1 and pe.ss > 0 else None
         findings: list[str] = []
         if self.known_scale:
@@ -230,18 +287,71 @@ class Problem:
             repeated = int(np.count_nonzero(np.bincount(self.groups) > 1))
             text = (f"replicates: {repeated} repeated setting(s) give {pure.dof} degrees of freedom of pure error; "
                     f"noise {shown:.3g} {unit}")
+            if pure.resolution_ss > 0:
+                share = pure.resolution_ss / pure.ss
+                text += f" (the gauge's reading step gives {100 * share:.0f} % of this variance)"
             self.floor = NoiseFloor("replicates", text, False, pure, level)
         else:
+            why = "and no setting is repeated"
+            blocking = noise_mod.blocking_columns(
+                {k: v for k, v in self.columns.items() if k not in self.index_columns}, self.n) if self.n > 1 else []
+            if blocking:
+                why = (f"and no setting is repeated: {', '.join(repr(b) for b in blocking)} "
+                       f"{'differs' if len(blocking) == 1 else 'differ'} between otherwise identical rows "
+                       f"(--replicate-tol COLUMN=TOL groups such rows as replicates, if that is right for the rig)")
             self.floor = NoiseFloor("none", "none: no uncertainty column, no declared [measurement] or --sigma, "
-                                            "and no setting is repeated", False)
+                                            + why, False)
+        if self.resolution:
+            r = self.resolution
+            said = (f"gauge resolution {r['step_Nm']:.3g} N*m ({r['source']}): +/- {r['sigma_Nm']:.2g} N*m "
+                    f"(step/sqrt(12)) in the noise floor")
+            if not self.floor.exists:
+                said = (f"gauge resolution {r['step_Nm']:.3g} N*m ({r['source']}): +/- {r['sigma_Nm']:.2g} N*m, a lower "
+                        f"bound on the noise, not a floor")
+            self.floor = NoiseFloor(self.floor.source, self.floor.text + "; " + said, self.floor.known,
+                                    self.floor.pure, {**self.floor.level, "resolution_Nm": r["step_Nm"],
+                                                      "resolution_sigma_Nm": r["sigma_Nm"]}, self.floor.findings)
+
+    #: A repeated block is called a copy-paste slip only when replicates coincide so rarely that it
+    #: would repeat by chance less often than this (share of equal replicate readings ** rows).
+    COPY_CHANCE = 0.01
+
+    def _copied_blocks(self, columns, grouping, y, lines) -> list[tuple[int, int, int, int]]:
+        blocks = noise_mod.repeated_blocks(columns, y)
+        if not blocks:
+            return []
+        skip = np.zeros(y.size, dtype=bool)
+        for s0, k, _ in blocks:
+            skip[s0:s0 + k] = True
+        share = noise_mod.equal_reading_share(noise_mod.setting_groups(grouping, y.size), y, skip) or 0.0
+        return [(int(lines[s0]), int(lines[s0 + k - 1]), int(lines[src]), k) for s0, k, src in blocks
+                if share ** k < self.COPY_CHANCE]
+
+    def _reading_step(self) -> tuple[float | None, str | None]:
+        """The gauge's reading step [N*m]: the option, else [measurement] resolution_Nm, else detected."""
+        given = getattr(self.data, "resolution_Nm", None)
+        if given:
+            return float(given), "--resolution"
+        if self.declared_resolution:
+            return self.declared_resolution, "declared in [measurement]"
+        if self.breakaway or self.data.trace is not None:
+            return None, None  # angles are read in degrees; a trace's steps are the encoder's (see loop)
+        factor = 1.0
+        if self.data.measured_column == "torque_ozin":
+            from ..units import NM_PER_OZIN
+            factor = NM_PER_OZIN
+        step = noise_mod.reading_step(np.asarray(self.data.torque_Nm, dtype=float) / factor)
+        if step is None:
+            return None, None
+        return step * factor, ("detected: every reading is a multiple of it" if factor == 1.0 else
+                               f"detected: every reading is a multiple of {step:g} oz-in")
 
     def without(self, index) -> "Problem":
         """The same problem without some of its rows (indices into this problem's rows)."""
         keep = np.ones(self.data.n, dtype=bool)
-        if self.excluded_lines:
-            keep[[i for i, line in enumerate(self.data.lines) if line in set(self.excluded_lines)]] = False
+        keep[np.setdiff1d(np.arange(self.data.n), self.rows)] = False
         keep[self.rows[np.asarray(index, dtype=int)]] = False
-        return Problem(self.joint, self.data, self._requested_error_model, self.declared, keep)
+        return Problem(self.joint, self.data, self._requested_error_model, self.declared, keep, self._keep_reason)
 
     # ------------------------------------------------------------------ model and scores
 
@@ -402,8 +512,11 @@ class Problem:
                 "data": str(self.data.path),
                 "n": self.n, "rows_in_file": self.data.n, "measured_column": self.data.measured_column,
                 "error_model": self.error_model, "noise": self.floor.to_dict(),
-                "duplicates": [{"line": a, "repeats_line": b} for a, b in self.duplicates],
+                "excluded": [{"line": ln, "reason": why} for ln, why in self.excluded],
                 "excluded_lines": list(self.excluded_lines),
+                "repeated_blocks": [{"first_line": a, "last_line": b, "repeats_from_line": src, "rows": k}
+                                    for a, b, src, k in self.repeated_blocks],
+                "index_columns": list(self.index_columns),
                 "residual_sign": "error = predicted - measured"}
 
 

@@ -226,9 +226,10 @@ class TraceProblem(Problem):
         self.n = int(self.rows.size)
         if self.n == 0:
             raise DataError(f"{data.path}: no bins left to analyse")
-        self.duplicates = []
+        self.repeated_blocks, self.index_columns, self.resolution = [], [], None
         self.excluded_lines = ([] if keep is None else
                                [int(data.lines[bins.first[i]]) for i in np.flatnonzero(~self._keep)])
+        self.excluded = [(ln, "bin left out (outlier of the robust fit)") for ln in self.excluded_lines]
         lines = np.asarray(data.lines)
         self.lines = [int(v) for v in lines[bins.first[self.rows]]]
         self.last_lines = lines[bins.last[self.rows]].astype(np.int64)

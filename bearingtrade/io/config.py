@@ -54,6 +54,8 @@ MEASUREMENT_KEYS = {
     "torque_sigma_ozin": ("absolute torque uncertainty, 1 sd [oz-in]", "absolute_Nm", NM_PER_OZIN),
     "torque_sigma_pct": ("relative torque uncertainty, 1 sd [% of reading]", "relative", 0.01),
     "breakaway_sigma_deg": ("breakaway-angle uncertainty, 1 sd [deg]", "angle_deg", 1.0),
+    "resolution_Nm": ("the torque gauge's reading step [N*m]; step/sqrt(12) joins the noise floor", "resolution_Nm",
+                      1.0),
 }
 
 
@@ -72,7 +74,7 @@ def check_input(key: str, value: Any, where: str = "") -> float:
 
 def declared_from_table(table: Mapping[str, Any], where: str = "") -> DeclaredNoise:
     """Validate a ``[measurement]`` table into a :class:`~bearingtrade.model.DeclaredNoise`."""
-    values = {"absolute_Nm": 0.0, "relative": 0.0, "angle_deg": 0.0}
+    values = {"absolute_Nm": 0.0, "relative": 0.0, "angle_deg": 0.0, "resolution_Nm": 0.0}
     for key, value in table.items():
         if key not in MEASUREMENT_KEYS:
             raise ConfigError(f"{where}[measurement] {key}: unknown key{_suggest(key, MEASUREMENT_KEYS)}")
@@ -81,7 +83,7 @@ def declared_from_table(table: Mapping[str, Any], where: str = "") -> DeclaredNo
             raise ConfigError(f"{where}[measurement] {key} = {value!r}: an uncertainty must be > 0 (to declare "
                               f"none, leave the key out)")
         _, fld, factor = MEASUREMENT_KEYS[key]
-        if fld == "absolute_Nm":
+        if fld in ("absolute_Nm", "resolution_Nm"):
             bad = torque_magnitude_error(v * factor, allow_zero=False)
             if bad is not None:
                 raise ConfigError(f"{where}[measurement] {key} = {value!r}: {bad[1]}")
@@ -435,7 +437,7 @@ def joint_to_toml(joint: Joint, out_path: str | Path | None = None) -> dict[str,
         doc["conditions"] = {**joint.conditions, **ranged}
     if unc:
         doc["uncertainty"] = unc
-    if joint.measurement is not None and not joint.measurement.empty:
+    if joint.measurement is not None and (not joint.measurement.empty or joint.measurement.resolution_Nm):
         doc["measurement"] = joint.measurement.as_table()
     if joint.effects:
         doc["effects"] = {s.name: {k: float(v) for k, v in s.params.items()} for s in joint.effects}

@@ -33,6 +33,8 @@ class DeclaredNoise:
     relative: float = 0.0
     angle_deg: float = 0.0
     origin: str = ""
+    #: the torque gauge's reading step [N*m] (0: not declared); its rounding, step/sqrt(12), joins the floor
+    resolution_Nm: float = 0.0
 
     @property
     def empty(self) -> bool:
@@ -58,6 +60,8 @@ class DeclaredNoise:
             out["torque_sigma_pct"] = 100 * self.relative
         if self.angle_deg:
             out["breakaway_sigma_deg"] = self.angle_deg
+        if self.resolution_Nm:
+            out["resolution_Nm"] = self.resolution_Nm
         return out
 
 
