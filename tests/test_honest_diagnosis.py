@@ -177,7 +177,8 @@ def test_effect_outside_the_library_gets_no_confident_name_and_no_reassurance():
 def test_ten_identical_rows_give_undetermined_not_false_precision():
     cols = {"axial_preload_N": np.full(10, 110.0), "torque_Nm": np.full(10, 4.2e-3)}
     prob = Problem(JOINT, dataset(cols))
-    assert prob.n == 1 and len(prob.duplicates) == 9
+    # every row counts; ten equal readings at one setting look like a coarse gauge, not a copied block
+    assert prob.n == 10 and prob.excluded == [] and prob.repeated_blocks == []
     res = fit(prob, [JOINT.registry["seal_drag"]])
     assert res.errors()["seal_drag"]["torque_Nm"] is None
     assert res.values[0] == pytest.approx(4.2e-3 - 3.825e-3, rel=1e-3)

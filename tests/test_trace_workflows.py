@@ -21,7 +21,7 @@ from bearingtrade.fitting import traces as F
 from bearingtrade.fitting.compare import STRUCTURE_ROWS, compare, structure
 from bearingtrade.fitting.data import Measurements
 from bearingtrade.fitting.diagnose import diagnose
-from bearingtrade.fitting.noise import duplicate_rows, setting_groups
+from bearingtrade.fitting.noise import setting_groups
 from bearingtrade.fitting.problem import Problem
 from bearingtrade.fitting.trace_problem import BIN_SAMPLES, TraceProblem
 from bearingtrade.fitting.workflow import fit_workflow
@@ -369,10 +369,9 @@ def test_a_trace_without_reversal_is_a_flagged_result(tmp_path):
 
 # ----------------------------------------------------------------------------- the speed-ups change nothing
 
-def test_setting_groups_and_duplicates_match_a_row_wise_unique():
-    # The hashed grouping gives the same partition as numpy's row-wise unique (signed zeros equal), and the
-    # duplicate rows are the same, on 20 random designs with many repeats. A failure would change every
-    # replicate-based noise floor.
+def test_setting_groups_match_a_row_wise_unique():
+    # The hashed grouping gives the same partition as numpy's row-wise unique (signed zeros equal), on 20
+    # random designs with many repeats. A failure would change every replicate-based noise floor.
     rng = np.random.default_rng(7)
     for _ in SEEDS:
         n = 400
@@ -382,11 +381,6 @@ def test_setting_groups_and_duplicates_match_a_row_wise_unique():
         _, ref = np.unique(np.column_stack(list(cols.values())) + 0.0, axis=0, return_inverse=True)
         ref = ref.ravel()
         assert len(set(zip(g, ref))) == len(set(g)) == len(set(ref)) == g.max() + 1
-        y = rng.integers(0, 3, n).astype(float)
-        _, first, inv = np.unique(np.column_stack([ref.astype(float), y]), axis=0, return_index=True,
-                                  return_inverse=True)
-        f = first[inv.ravel()]
-        np.testing.assert_array_equal(duplicate_rows(g, y), np.where(f != np.arange(n), f, -1))
 
 
 def test_problem_predictions_equal_the_model_on_full_arrays():
