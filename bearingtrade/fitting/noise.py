@@ -224,10 +224,11 @@ def reading_step(readings: np.ndarray) -> float | None:
 def index_like(name: str, values: np.ndarray) -> bool:
     """A column that numbers trials, runs or samples: integers that never decrease in file order.
 
-    Strictly increasing integers are an index whatever the column's name; integers that only
-    never decrease (1, 1, 2, 2, ...) are an index when the name says so (``trial``, ``run``,
-    ``sample``, ``index``, ``id``, ``seq``, ``no``, ``number``, ``rep`` ...). Such a column orders the rows in
-    time: it is tested for drift, and it does not make repeated settings distinct.
+    Its name says so (``trial``, ``run``, ``sample``, ``index``, ``id``, ``seq``, ``no``, ``number``,
+    ``rep``, ``cycle`` ..., alone or as a word of the name), or it counts 1, 2, ..., n (or from 0) and
+    its name has no unit suffix (a condition's name carries its unit: ``rotation_deg`` stepping by
+    whole degrees is a condition). Such a column orders the rows in time: it is tested for drift,
+    and it does not make repeated settings distinct.
     """
     x = np.asarray(values, dtype=float)
     if x.size < 3 or not np.all(np.isfinite(x)) or np.any(x != np.rint(x)):
@@ -235,11 +236,13 @@ def index_like(name: str, values: np.ndarray) -> bool:
     d = np.diff(x)
     if np.any(d < 0) or not np.any(d > 0):
         return False
-    return bool(np.all(d > 0) or _INDEX_NAME.search(name.lower()))
+    if _INDEX_NAME.search(name.lower()):
+        return True
+    return "_" not in name and bool(np.all(d == 1)) and x[0] in (0.0, 1.0)
 
 
 _INDEX_NAME = re.compile(r"(^|_)(trial|trials|run|runs|sample|samples|index|idx|id|seq|sequence|no|nr|num|number|"
-                         r"count|rep|repeat|replicate|order|cycle|pass|test)(_|$|\d)")
+                         r"rep|repeat|replicate|cycle)(_|$|\d)")
 
 
 def within_tolerance(values: np.ndarray, tol: float) -> np.ndarray:
@@ -258,13 +261,27 @@ def within_tolerance(values: np.ndarray, tol: float) -> np.ndarray:
     return out
 
 
-def blocking_columns(columns: Mapping[str, np.ndarray], n: int) -> list[str]:
-    """With no setting repeated: the columns without which some rows would repeat a setting."""
+#: A column "differs slightly" between otherwise identical rows when its spread there is at most this
+#: share of its largest magnitude (a temperature logged to 0.1 degC at each reading near 22 degC).
+SLIGHT_SHARE = 0.05
+
+
+def blocking_columns(columns: Mapping[str, np.ndarray], n: int, candidates=None) -> list[str]:
+    """With no setting repeated: the columns that differ only slightly between otherwise identical rows."""
     out = []
-    for name in columns:
+    for name in (candidates if candidates is not None else list(columns)):
         rest = {k: v for k, v in columns.items() if k != name}
-        g = setting_groups(rest, n)
-        if rest and int(g.max()) + 1 < n:
+        g = setting_groups(rest, n) if rest else np.zeros(n, dtype=np.int64)
+        m = int(g.max()) + 1
+        if m == n:
+            continue
+        x = np.asarray(columns[name], dtype=float)
+        hi = np.full(m, -np.inf)
+        lo = np.full(m, np.inf)
+        np.maximum.at(hi, g, x)
+        np.minimum.at(lo, g, x)
+        spread = float(np.max(hi - lo))
+        if spread <= SLIGHT_SHARE * float(np.max(np.abs(x))):
             out.append(name)
     return out
 

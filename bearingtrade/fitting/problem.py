@@ -293,8 +293,9 @@ class Problem:
             self.floor = NoiseFloor("replicates", text, False, pure, level)
         else:
             why = "and no setting is repeated"
-            blocking = noise_mod.blocking_columns(
-                {k: v for k, v in self.columns.items() if k not in self.index_columns}, self.n) if self.n > 1 else []
+            cols = {k: v for k, v in self.columns.items() if k not in self.index_columns}
+            blocking = noise_mod.blocking_columns(cols, self.n, [k for k in cols if k in data.conditions]) \
+                if self.n > 1 else []
             if blocking:
                 why = (f"and no setting is repeated: {', '.join(repr(b) for b in blocking)} "
                        f"{'differs' if len(blocking) == 1 else 'differ'} between otherwise identical rows "
