@@ -174,11 +174,6 @@ class Problem:
                 "kept (--drop-repeated-blocks leaves such blocks out)"
             self.notes.append(f"lines {a}-{b} repeat lines {src}-{src + (b - a)} exactly, in order ({k} rows, setting "
                               f"and reading): a copy-paste slip? {kept}")
-        for ln, why in self.excluded[:20]:
-            if why != keep_reason:
-                self.notes.append(f"line {ln} excluded: {why}")
-        if len(self.excluded) > 20:
-            self.notes.append(f"{len(self.excluded) - 20} more line(s) excluded (all are listed in the JSON)")
         for k in self.index_columns:
             self.notes.append(f"column {k!r} numbers the rows (an increasing integer index): it is tested for drift, "
                               f"not taken as a test condition, and rows that differ only in it are replicates")
