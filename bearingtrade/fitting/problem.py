@@ -136,17 +136,15 @@ class Problem:
         mask = np.ones(data.n, dtype=bool)
         if reasons:
             mask &= ~np.isin(lines_all, np.fromiter(reasons, dtype=np.int64))
+        dropped = np.zeros(0, dtype=np.int64)
         if keep is not None:
-            dropped = mask & ~np.asarray(keep, dtype=bool)
-            for i in np.flatnonzero(dropped).tolist():
-                reasons.setdefault(int(lines_all[i]), keep_reason)
+            dropped = lines_all[mask & ~np.asarray(keep, dtype=bool)]
             mask &= np.asarray(keep, dtype=bool)
         self.rows = np.nonzero(mask)[0]
         self._keep_reason = keep_reason
-        #: every line left out, with its reason, in file order
-        present = set(lines_all.tolist()) if reasons else set()
-        self.excluded = sorted((ln, why) for ln, why in reasons.items() if ln in present)
-        self.excluded_lines = [ln for ln, _ in self.excluded]
+        # the list of lines left out is built when asked for (a fit's warm-start subsample leaves out
+        # most of 10^6 rows and never reports them)
+        self._exclusion_parts = (reasons, dropped, lines_all)
         self.n = int(self.rows.size)
         if self.n == 0:
             raise DataError(f"{data.path}: no rows left to analyse")
@@ -181,6 +179,32 @@ class Problem:
             self.notes.append("replicates grouped within " + ", ".join(f"{k} +/- {t:g}" for k, t in tol.items())
                               + " (--replicate-tol)")
         self._choose_error_model(error_model)
+
+    @property
+    def excluded(self) -> list[tuple[int, str]]:
+        """Every line left out, with its reason, in file order."""
+        got = self.__dict__.get("_excluded")
+        if got is None:
+            reasons, dropped, lines_all = self._exclusion_parts
+            present = set(lines_all.tolist()) if reasons else set()
+            got = [(ln, why) for ln, why in reasons.items() if ln in present]
+            got += [(int(ln), self._keep_reason) for ln in dropped.tolist() if int(ln) not in reasons]
+            got.sort()
+            self.__dict__["_excluded"] = got
+        return got
+
+    @excluded.setter
+    def excluded(self, value) -> None:
+        self.__dict__["_excluded"] = list(value)
+
+    @property
+    def excluded_lines(self) -> list[int]:
+        got = self.__dict__.get("_excluded_lines")
+        return got if got is not None else [ln for ln, _ in self.excluded]
+
+    @excluded_lines.setter
+    def excluded_lines(self, value) -> None:
+        self.__dict__["_excluded_lines"] = list(value)
 
     # ------------------------------------------------------------------ error model and floor
 
