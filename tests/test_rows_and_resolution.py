@@ -15,7 +15,7 @@ import pytest
 from typer.testing import CliRunner
 
 from bearingtrade.cli import app
-from bearingtrade.fitting import noise as N
+from bearingtrade.fitting import rows as N
 from bearingtrade.fitting.compare import compare
 from bearingtrade.fitting.data import Measurements
 from bearingtrade.fitting.diagnose import diagnose

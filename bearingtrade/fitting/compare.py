@@ -20,7 +20,7 @@ from ..model.checks import lost_preload_warning, preload_lost
 from ..spec import INPUTS
 from .noise import LACK_OF_FIT_ALPHA
 from .problem import Problem
-from . import noise as noise_mod
+from . import rows as rows_mod
 from .residuals import residual_structure
 
 PERIODIC_COLUMNS = ("rotation_deg", "angle_deg")
@@ -48,7 +48,7 @@ def structure_rows(problem: Problem) -> np.ndarray | None:
     return got[1]
 
 
-#: When replicate readings coincide at least noise.TIED_SHARE of the time (a gauge whose step is coarse for the
+#: When replicate readings coincide at least rows.TIED_SHARE of the time (a gauge whose step is coarse for the
 #: noise), the structure tests run on the settings' mean residuals: ties within a setting are the gauge's
 #: rounding, and rank tests would read the rounding of each setting as structure.
 
@@ -74,8 +74,8 @@ def structure(problem: Problem, pred: np.ndarray, k: int = 0):
     z = problem.standardized(pred, k)
     collapse = False
     if getattr(problem, "resolution", None) and problem.floor.pure is not None:
-        share = noise_mod.equal_reading_share(problem.groups, problem.y)
-        collapse = share is not None and share >= noise_mod.TIED_SHARE
+        share = rows_mod.equal_reading_share(problem.groups, problem.y)
+        collapse = share is not None and share >= rows_mod.TIED_SHARE
     sel = None if collapse else structure_rows(problem)
     if collapse:
         zs, columns = _collapsed(problem, z)

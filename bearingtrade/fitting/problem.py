@@ -42,6 +42,7 @@ from ..mechanics.friction import breakaway_torque_sigma
 from ..model import DeclaredNoise, evaluate
 from ..spec import implausible_warnings, present_keys
 from . import noise as noise_mod
+from . import rows as rows_mod
 from .noise import NoiseFloor
 
 ERROR_MODELS = ("auto", "sigma", "relative", "absolute", "angle", "stroke")
@@ -110,14 +111,14 @@ class Problem:
         all_columns = {k: np.broadcast_to(np.asarray(v, dtype=float), (data.n,)) for k, v in data.columns().items()}
         #: condition columns that number trials/runs (an index): tested for drift, never a setting
         self.index_columns = [k for k, v in data.conditions.items() if k not in data.overrides
-                              and noise_mod.index_like(k, np.asarray(v, dtype=float))]
+                              and rows_mod.index_like(k, np.asarray(v, dtype=float))]
         grouping = {k: v for k, v in all_columns.items() if k not in self.index_columns}
         tol = dict(getattr(data, "replicate_tol", {}) or {})
         for k, t in tol.items():
             if k not in grouping:
                 raise DataError(f"{data.path}: --replicate-tol {k}={t:g}: the data have no condition column {k!r} "
                                 f"(columns: {', '.join(all_columns) or 'none'})")
-            grouping[k] = noise_mod.within_tolerance(grouping[k], t)
+            grouping[k] = rows_mod.within_tolerance(grouping[k], t)
         y_all = np.asarray(data.torque_Nm, dtype=float)
         lines_all = np.asarray(data.lines)
         #: (first line, last line, first line of the earlier block it repeats, rows) of the blocks that
@@ -278,7 +279,7 @@ class Problem:
         wscale = self.scale if error_model != "sigma" else self._group_mean(self.scale)
         # the rounding is in the replicates' scatter already; with no known sigma it is added, so that
         # readings that round to one value still leave a floor (with a known sigma it is in the scale)
-        tied = bool(step) and (noise_mod.equal_reading_share(self.groups, y) or 0.0) >= noise_mod.TIED_SHARE
+        tied = bool(step) and (rows_mod.equal_reading_share(self.groups, y) or 0.0) >= rows_mod.TIED_SHARE
         pe = noise_mod.pure_error(y / wscale, self.groups, 0.0 if self.known_scale else step_var / wscale**2,
                                   shared=tied)
         pure = pe if pe.dof >= 1 and pe.ss > 0 else None
@@ -313,7 +314,7 @@ class Problem:
         else:
             why = "and no setting is repeated"
             cols = {k: v for k, v in self.columns.items() if k not in self.index_columns}
-            blocking = noise_mod.blocking_columns(cols, self.n, [k for k in cols if k in data.conditions]) \
+            blocking = rows_mod.blocking_columns(cols, self.n, [k for k in cols if k in data.conditions]) \
                 if self.n > 1 else []
             if blocking:
                 why = (f"and no setting is repeated: {', '.join(repr(b) for b in blocking)} "
@@ -337,13 +338,13 @@ class Problem:
     COPY_CHANCE = 0.01
 
     def _copied_blocks(self, columns, grouping, y, lines) -> list[tuple[int, int, int, int]]:
-        blocks = noise_mod.repeated_blocks(columns, y)
+        blocks = rows_mod.repeated_blocks(columns, y)
         if not blocks:
             return []
         skip = np.zeros(y.size, dtype=bool)
         for s0, k, _ in blocks:
             skip[s0:s0 + k] = True
-        share = noise_mod.equal_reading_share(noise_mod.setting_groups(grouping, y.size), y, skip) or 0.0
+        share = rows_mod.equal_reading_share(noise_mod.setting_groups(grouping, y.size), y, skip) or 0.0
         return [(int(lines[s0]), int(lines[s0 + k - 1]), int(lines[src]), k) for s0, k, src in blocks
                 if share ** k < self.COPY_CHANCE]
 
@@ -360,7 +361,7 @@ class Problem:
         if self.data.measured_column == "torque_ozin":
             from ..units import NM_PER_OZIN
             factor = NM_PER_OZIN
-        step = noise_mod.reading_step(np.asarray(self.data.torque_Nm, dtype=float) / factor)
+        step = rows_mod.reading_step(np.asarray(self.data.torque_Nm, dtype=float) / factor)
         if step is None:
             return None, None
         return step * factor, ("detected: every reading is a multiple of it" if factor == 1.0 else
