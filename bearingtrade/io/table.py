@@ -65,6 +65,9 @@ import numpy as np
 
 from ..errors import DataError
 
+#: numpy's string ufuncs (numpy >= 2); np.char gives the same functions on numpy 1.24-1.26
+_strings = getattr(np, "strings", np.char)
+
 #: Delimiters a table may use, with the names messages give them.
 DELIMITER_NAMES = {",": "comma", ";": "semicolon", "\t": "tab"}
 #: Decimal separators, with their names.
@@ -260,13 +263,13 @@ def _classify(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return kinds, vals
     sub = cells[idx]
     v, ok = _parse(sub)
-    point = np.strings.find(sub, ".") >= 0
+    point = _strings.find(sub, ".") >= 0
     kinds[idx[ok]] = np.where(point[ok], _POINT, _PLAIN)
     vals[idx[ok]] = v[ok]
-    comma = ~ok & (np.strings.find(sub, ",") >= 0)
+    comma = ~ok & (_strings.find(sub, ",") >= 0)
     if comma.any():
         cidx = idx[comma]
-        v2, ok2 = _parse(np.strings.replace(sub[comma], ",", "."))
+        v2, ok2 = _parse(_strings.replace(sub[comma], ",", "."))
         kinds[cidx[ok2]] = _COMMA
         vals[cidx[ok2]] = v2[ok2]
         for i in cidx[~ok2 & point[comma]].tolist():
@@ -603,7 +606,7 @@ def _fast(p: Path, buf: bytes, h: int, h_end: int, header_line: str, delim: str,
         return retry()
     text = {}
     for k, j in enumerate(text_cols):
-        col = np.strings.strip(texts[:, k])
+        col = _strings.strip(texts[:, k])
         if np.any(col == "") or _first_number_like(col) is not None:
             return None  # not a text column after all: the exact path explains
         text[header[j]] = col
@@ -669,7 +672,7 @@ def _exact(p: Path, text: str, header_line: int, delim: str, dec: str | None, fi
         if not rows:
             return
         for j, col in enumerate(zip(*rows)):
-            cols[j].add(np.strings.strip(np.array(col, dtype=str)), nrows)
+            cols[j].add(_strings.strip(np.array(col, dtype=str)), nrows)
         line_chunks.append(np.array(chunk_lines, dtype=np.int64))
         nrows += len(rows)
         rows, chunk_lines = [], []
