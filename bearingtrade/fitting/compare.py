@@ -114,6 +114,9 @@ def _drift(report, index: dict, z: np.ndarray) -> None:
             continue
         got = {"test": "drift", "columns": [name], **got}
         report.findings.append(got)
+    ran = [f["columns"][0] for f in report.findings if f["test"] == "drift"]
+    if ran:
+        report.method += f"; plus a drift test in {', '.join(ran)} order (an index column), inside the Holm family"
     if not report.findings:
         return
     adj = holm_adjust([f["p_value"] for f in report.findings])
