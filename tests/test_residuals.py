@@ -247,6 +247,9 @@ def test_fft_periodogram_matches_scipy_lombscargle():
     # (floating mean) on the exact angles: the peak power agrees to 0.5 % and the period to 0.5 %.
     # Failure: a wrong sum, sign or normalization in the FFT path.
     from scipy.signal import lombscargle
+    import inspect
+    if "floating_mean" not in inspect.signature(lombscargle).parameters:  # the reference only, not the library
+        pytest.skip("scipy's floating-mean Lomb-Scargle, the reference here, needs scipy >= 1.15")
     rng = np.random.default_rng(3)
     phi = np.sort(rng.uniform(0, 300, 150))
     r = np.sin(2 * np.pi * phi / 23.0) + rng.standard_normal(150)

@@ -73,6 +73,8 @@ def test_same_runs_give_scipys_estimates_and_comparable_intervals():
     # Feeding our own A, B, AB_i runs to scipy.stats.sobol_indices gives the same first-order
     # and total indices (same estimators, same centring) to 1e-10; scipy's BCa interval and our
     # percentile interval agree in width within a factor 1.5 and overlap.
+    if not hasattr(stats, "sobol_indices"):  # the reference only; the library has its own estimator
+        pytest.skip("scipy.stats.sobol_indices, the reference here, needs scipy >= 1.11")
     runs = []
 
     def recording(d):
