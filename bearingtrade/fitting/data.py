@@ -30,6 +30,14 @@ class Measurements:
     trace: Any = None
     #: how each header with a unit was read: header, model column, unit, factor (empty: none had a unit)
     columns_read: list[dict] = field(default_factory=list)
+    #: the user's choices about rows (CLI options): lines to leave out, with the reason said for each
+    #: (``--exclude``); leave out blocks that repeat an earlier block (``--drop-repeated-blocks``); the
+    #: gauge's reading step [N*m] (``--resolution``, over ``[measurement] resolution_Nm``); condition
+    #: columns grouped within a tolerance when replicates are found (``--replicate-tol``)
+    exclude: dict[int, str] = field(default_factory=dict)
+    drop_repeated_blocks: bool = False
+    resolution_Nm: float | None = None
+    replicate_tol: dict[str, float] = field(default_factory=dict)
 
     @property
     def n(self) -> int:

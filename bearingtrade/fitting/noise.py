@@ -13,8 +13,11 @@ how large that noise is. It can come from four places, stated in every report:
 ``replicates``
     rows with identical inputs and conditions but their own readings give a pure-error
     variance with ``sum(n_g - 1)`` degrees of freedom (Draper & Smith, *Applied Regression
-    Analysis*, 3rd ed. 1998, sec. 2.1). Rows identical in their reading too are flagged as
-    likely duplicated entries and counted once, not as replicates.
+    Analysis*, 3rd ed. 1998, sec. 2.1). Every row counts, also rows whose readings are equal:
+    a gauge that reads in steps gives equal readings at one setting, and they are data. A
+    gauge's reading step ``q`` (declared, or detected when every reading is a multiple of one
+    step) adds its rounding variance ``q^2/12`` (a uniform error of +/- q/2; Sheppard, 1898) to
+    the floor, so a group whose readings are all equal never makes the pure error zero.
 ``none``
     nothing says how large the noise is: it can only be estimated from the misfit of the
     model itself, so no goodness-of-fit test is possible and no report may say "within noise".
@@ -184,32 +187,6 @@ def setting_groups(columns: Mapping[str, np.ndarray], n: int) -> np.ndarray:
     return got if got is not None else _codes(_combined_codes(cols, n))[0]
 
 
-def duplicate_rows(groups: np.ndarray, readings: np.ndarray) -> np.ndarray:
-    """Index of the first identical row for each row that repeats an earlier one exactly, else -1.
-
-    "Identical" means the same setting (group) and the same reading: such rows are most likely
-    an entry copied twice, and they carry no information about the noise.
-    """
-    n = readings.size
-    out = np.full(n, -1)
-    if n == 0:
-        return out
-    groups = np.asarray(groups, dtype=np.int64)
-    if int(groups.max()) + 1 == n:  # every setting is distinct: nothing can repeat
-        return out
-    key = _combined_codes([groups, np.asarray(readings, dtype=float)], n)
-    order = np.argsort(key, kind="stable")
-    ks = key[order]
-    new = np.ones(n, dtype=bool)
-    new[1:] = ks[1:] != ks[:-1]
-    first_of_run = order[np.maximum.accumulate(np.where(new, np.arange(n), 0))]
-    firsts = np.empty(n, dtype=np.int64)
-    firsts[order] = first_of_run
-    dup = firsts != np.arange(n)
-    out[dup] = firsts[dup]
-    return out
-
-
 @dataclass(frozen=True)
 class PureError:
     """Pure-error sum of squares of weighted residuals over replicate groups."""
@@ -219,17 +196,26 @@ class PureError:
     groups: int
     #: a robust sd of the within-group deviations (a gross reading inflates ``variance``, not this)
     robust_sd: float | None = None
+    #: the part of ``ss`` that the gauge's reading step adds (its q^2/12 over the replicate dof)
+    resolution_ss: float = 0.0
+    #: when replicate readings mostly coincide, the rounding is shared by a setting's rows and does not
+    #: average out in its mean: the lack-of-fit mean square expects mean_g(n_g q_g^2/12) more (else 0)
+    shared_lof: float = 0.0
 
     @property
     def variance(self) -> float | None:
         return self.ss / self.dof if self.dof > 0 else None
 
 
-def pure_error(weighted_readings: np.ndarray, groups: np.ndarray) -> PureError:
+def pure_error(weighted_readings: np.ndarray, groups: np.ndarray,
+               step_variance: np.ndarray | float = 0.0, shared: bool = False) -> PureError:
     """``SS_pe = sum_g sum_i (w_i - mean_g w)^2`` and its ``n - m`` degrees of freedom.
 
     ``weighted_readings`` are the readings divided by the row's noise scale, which is constant
     within a group, so the decomposition ``SS_resid = SS_pe + SS_lof`` is exact.
+    ``step_variance`` (per row or one value, in the same weighted units) is the gauge's
+    rounding variance q^2/12: its expected share of SS_pe, ``sum_i (1 - 1/n_g) q_i^2/12`` over
+    the replicate rows, is added, so readings that round to one value still leave a floor.
     """
     n = weighted_readings.size
     m = int(groups.max()) + 1 if n else 0
@@ -242,8 +228,16 @@ def pure_error(weighted_readings: np.ndarray, groups: np.ndarray) -> PureError:
     # var(w_i - mean_g) = sigma^2 (1 - 1/n_g): rescaled, the deviations of every replicate share one sd
     scaled = dev[rep] / np.sqrt(1.0 - 1.0 / counts[groups][rep])
     rsd = robust_scale(scaled) if scaled.size >= 4 else None
-    return PureError(ss=ss, dof=int(n - np.count_nonzero(counts)), groups=int(np.count_nonzero(counts)),
-                     robust_sd=rsd or None)
+    sv = np.broadcast_to(np.asarray(step_variance, dtype=float), (n,))
+    res_ss = float(np.sum((1.0 - 1.0 / counts[groups][rep]) * sv[rep])) if n else 0.0
+    if rsd is not None and res_ss > 0:
+        rsd = math.sqrt(rsd**2 + float(np.mean(sv[rep])))
+    shared_lof = 0.0
+    if shared and res_ss > 0:
+        per_group = np.bincount(groups, weights=sv, minlength=m)  # n_g q_g^2/12 per setting
+        shared_lof = float(np.mean(per_group[counts > 0]))
+    return PureError(ss=ss + res_ss, dof=int(n - np.count_nonzero(counts)), groups=int(np.count_nonzero(counts)),
+                     robust_sd=rsd or None, resolution_ss=res_ss, shared_lof=shared_lof)
 
 
 # ----------------------------------------------------------------------------- the floor
@@ -407,10 +401,13 @@ def lack_of_fit(rss: float, n: int, k: int, floor: NoiseFloor) -> Fitness:
     if dof_lof <= 0:
         return Fitness(None, None, None, None, None, None,
                        f"{pe.groups} distinct settings for {k} parameters: no lack-of-fit degrees of freedom left")
-    ss_lof = max(rss - pe.ss, 0.0)
+    ss_lof = max(rss - (pe.ss - pe.resolution_ss), 0.0)  # the decomposition is of the observed scatter
     if pe.ss <= 0:
         return Fitness(None, None, None, None, None, None, "the replicates agree exactly: no pure-error estimate")
-    f_stat = (ss_lof / dof_lof) / (pe.ss / pe.dof)
+    # the lack-of-fit mean square's expectation under the model: the scatter, plus the rounding a setting's
+    # rows share when the gauge's step is coarse for the noise (it does not average out in their mean)
+    denom = ((pe.ss - pe.resolution_ss) / pe.dof + pe.shared_lof) if pe.shared_lof else pe.ss / pe.dof
+    f_stat = (ss_lof / dof_lof) / denom
     p = float(special.fdtrc(dof_lof, pe.dof, f_stat))
     ratio = math.sqrt((rss / max(n - k, 1)) / (pe.ss / pe.dof))
     return Fitness("pure_error_F", float(f_stat), (dof_lof, pe.dof), p, p >= LACK_OF_FIT_ALPHA, ratio,
