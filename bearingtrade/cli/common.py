@@ -184,8 +184,14 @@ def _hanging(text: str, width: int, first: str, indent: int) -> list[str]:
 
 def _print_lines(con, lines: list[str], style: str | None = None) -> None:
     from rich.text import Text
+    soft = wrap_width(con) is None
     for line in lines:
-        con.print(Text(line, style=style or ""), overflow="fold", crop=False, soft_wrap=wrap_width(con) is None)
+        # without a terminal a line stays whole (soft wrap); rich's overflow="fold" would cut it at the
+        # console's width there, so it is asked for only where the lines were wrapped to that width
+        if soft:
+            con.print(Text(line, style=style or ""), crop=False, soft_wrap=True)
+        else:
+            con.print(Text(line, style=style or ""), overflow="fold", crop=False)
 
 
 def bullets(con, lead: str, items: Sequence[str], style: str | None = None) -> None:
