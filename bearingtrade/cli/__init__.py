@@ -2,11 +2,14 @@
 
 Every command parses its options, makes one library call and renders the result: rich tables
 by default, one JSON document with ``--json``. Commands are grouped by module: :mod:`.trade`
-(torque, sweeps, optimum, breakaway, map) and :mod:`.measure` (effects, compare, diagnose, fit).
+(torque, sweeps, optimum, breakaway, map), :mod:`.measure` (compare, diagnose, fit, effects),
+:mod:`.traces` (loop, simulate) and :mod:`.studies` (uncertainty, sensitivity, margin).
+
+Only the command that runs is built: :data:`.registry.COMMANDS` names each command's module, in the
+order ``--help`` lists them, and the module is imported when its command is asked for. A new
+command is one line there.
 """
 
-from . import measure, studies, trade  # noqa: F401  (registers the commands)
-from . import traces  # noqa: F401  (registers loop and simulate)
 from .common import app
 
 

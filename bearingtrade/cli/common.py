@@ -17,7 +17,7 @@ Output rules, for every command:
 from __future__ import annotations
 
 import functools
-import json
+import importlib
 import math
 import os
 import sys
@@ -28,8 +28,11 @@ from typing import Annotated, Any, Callable, Iterable, Optional, Sequence
 
 import numpy as np
 import typer
+import typer.main
+from typer.core import TyperGroup
 
 from ..errors import BearingtradeError
+from .registry import COMMANDS
 
 
 def _keep_argument_help() -> None:
@@ -55,8 +58,33 @@ def _keep_argument_help() -> None:
 
 _keep_argument_help()
 
+
+class LazyGroup(TyperGroup):
+    """The root command group, built one command at a time.
+
+    typer builds the click object of every registered command before it runs one; this group
+    knows the commands by name (:data:`bearingtrade.cli.registry.COMMANDS`) and imports a command's
+    module, and converts its typer function, only when that command is asked for. ``--help`` and
+    shell completion ask for all of them, in the registry's order.
+    """
+
+    def list_commands(self, ctx) -> list[str]:
+        known = list(COMMANDS)
+        return known + [n for n in super().list_commands(ctx) if n not in COMMANDS]
+
+    def get_command(self, ctx, cmd_name: str):
+        if cmd_name not in self.commands and cmd_name in COMMANDS:
+            importlib.import_module(f"{__package__}.{COMMANDS[cmd_name]}")
+            for info in app.registered_commands:  # convert only this one: each costs a signature walk
+                if (info.name or typer.main.get_command_name(info.callback.__name__)) == cmd_name:
+                    self.commands[cmd_name] = typer.main.get_command_from_info(
+                        info, pretty_exceptions_short=app.pretty_exceptions_short, rich_markup_mode=app.rich_markup_mode)
+                    break
+        return self.commands.get(cmd_name)
+
+
 app = typer.Typer(
-    add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+    cls=LazyGroup, no_args_is_help=True, pretty_exceptions_enable=False,
     context_settings={"help_option_names": ["-h", "--help"]},
     help="Friction of preloaded angular-contact ball-bearing joints (Todd/Johnson model, Table 1 hinge by default).",
 )
@@ -213,25 +241,23 @@ def _discard_stdout() -> None:
 
 
 def emit_json(doc: Any, stream_keys: tuple[str, ...] = ()) -> None:
-    """Print one JSON document (NaN never appears: it becomes null). 2-D arrays under ``stream_keys`` are
-    written row by row, so a huge map never exists as Python lists."""
+    """Print one JSON document on stdout (:func:`bearingtrade.io.json_out.write_json`: strict JSON, NaN
+    becomes null, large arrays are written in one call each and a 2-D one row by row, so a huge map or a
+    10^6-row table never exists as Python lists). ``stream_keys`` is kept for the callers: every large
+    array streams now."""
+    from ..io.json_out import write_json
     from ..io.outputs import quiet_broken_pipe
-    from ..reporting.reports import jsonable
-    small = {k: v for k, v in doc.items() if k not in stream_keys}
-    text = json.dumps(jsonable(small), indent=2, allow_nan=False)
     with quiet_broken_pipe():
-        if not stream_keys:
-            sys.stdout.write(text + "\n")
+        sys.stdout.flush()
+        out = getattr(sys.stdout, "buffer", None)
+        if out is None:  # a text-only stdout (a test's StringIO): encode through it
+            import io
+            out = io.BytesIO()
+            write_json(doc, out)
+            sys.stdout.write(out.getvalue().decode())
             return
-        out = sys.stdout
-        out.write(text[:-2] + ("," if small else ""))
-        for n, key in enumerate(stream_keys):
-            out.write(f'\n  "{key}": [')
-            for i, row in enumerate(np.atleast_2d(doc[key])):
-                cells = ", ".join("null" if not np.isfinite(v) else repr(v) for v in row.tolist())
-                out.write(("," if i else "") + f"\n    [{cells}]")
-            out.write("\n  ]" + ("," if n < len(stream_keys) - 1 else ""))
-        out.write("\n}\n")
+        write_json(doc, out)
+        out.flush()
 
 
 # ----------------------------------------------------------------------------- joints, outputs

@@ -14,6 +14,7 @@ import typer
 from .common import (DecimalOpt, DelimiterOpt, JsonOpt, PluginOpt, PngOpt, SetOpt, app, check, console, deliver,
                      guarded, load, said_written, say, sci, show, sig, warn)
 from .render import Column
+from ..fitting.screen import MAX_OTHER_COLUMNS
 
 ErrorModelOpt = Annotated[str, typer.Option("--error-model", help="auto (sigma if the data or a declaration give "
                                             "it; else angle for breakaway data, relative for torques, stroke for "
@@ -30,6 +31,10 @@ RobustOpt = Annotated[bool, typer.Option("--robust", help="Find outlier rows wit
 DataArg = Annotated[Path, typer.Argument(help="Measurement CSV (torque_Nm, torque_ozin or breakaway_deg, plus "
                                          "input and condition columns).", show_default=False)]
 ConfigReq = Annotated[Path, typer.Argument(help="Joint TOML file.", show_default=False)]
+MaxColumnsOpt = Annotated[int, typer.Option("--max-columns", min=0, help="A wide file: the residual-structure "
+                                            "tests take the columns the model and effects use plus at most this "
+                                            "many others, the ones most rank-correlated with the residual; the "
+                                            "rest are named in a note.")]
 RowsCsvOpt = Annotated[Optional[Path], typer.Option("--csv", help="Write the per-row predictions and residuals "
                                                     "(error = predicted - measured) as CSV to this file ('-' for "
                                                     "stdout).", show_default=False)]
@@ -43,7 +48,8 @@ def _swapped_hint(config: Path, data: Path) -> None:
                                 f"TOML first, then the data CSV")
 
 
-def _problem(config, data, plugin, error_model, sigma=None, sets=None, delimiter=None, decimal=None):
+def _problem(config, data, plugin, error_model, sigma=None, sets=None, delimiter=None, decimal=None,
+             max_columns: int = MAX_OTHER_COLUMNS):
     from ..fitting.noise import declared_from_text
     from ..fitting.problem import ERROR_MODELS, Problem
     from ..io.measurements import read_measurements
@@ -56,6 +62,7 @@ def _problem(config, data, plugin, error_model, sigma=None, sets=None, delimiter
     for n in d.notes:
         warn(f"{data}: {n}")
     prob = Problem(joint, d, error_model, declared)
+    prob.max_other_columns = max_columns  # read by fitting.compare.structure (fitting.screen)
     for n in prob.notes:
         warn(f"{data}: {n}")
     return prob
@@ -83,6 +90,9 @@ def _print_preamble(con, r) -> None:
 
 
 def _print_structure(con, struct, title="Residual structure") -> None:
+    for s in (struct or {}).get("skipped", []):
+        if s["test"] == "screen":
+            say(con, f"note: {s['reason']}", "yellow")
     if not struct or not struct["findings"]:
         return
     from ..fitting.noise import fmt_p
@@ -137,11 +147,12 @@ def effects(plugin: PluginOpt = None, json_out: JsonOpt = False,
 @guarded
 def compare(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: PngOpt = None, csv: RowsCsvOpt = None,
             plugin: PluginOpt = None, error_model: ErrorModelOpt = "auto", sigma: SigmaOpt = None,
-            set_: SetOpt = None, delimiter: DelimiterOpt = None, decimal: DecimalOpt = None) -> None:
+            set_: SetOpt = None, delimiter: DelimiterOpt = None, decimal: DecimalOpt = None,
+            max_columns: MaxColumnsOpt = MAX_OTHER_COLUMNS) -> None:
     """Compare the model with measurements: errors, noise floor, lack of fit, residual structure, outliers."""
     from ..fitting.compare import compare as run_compare
     from ..reporting import plots
-    prob = _problem(config, data, plugin, error_model, sigma, set_, delimiter, decimal)
+    prob = _problem(config, data, plugin, error_model, sigma, set_, delimiter, decimal, max_columns)
     outs = check({"--png": png, "--csv": csv}, [config, data], prob.joint, plots=["--png"], json_out=json_out)
     r = run_compare(prob)
     if deliver(r, json_out, csv=outs["--csv"], write_csv=lambda path: _write_rows(path, r["rows"], r),
@@ -202,12 +213,12 @@ def _param_text(values: dict, errors: dict, at_bound=()) -> str:
 def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: PngOpt = None, csv: RowsCsvOpt = None,
              plugin: PluginOpt = None, error_model: ErrorModelOpt = "auto", sigma: SigmaOpt = None,
              robust: RobustOpt = False, set_: SetOpt = None, delimiter: DelimiterOpt = None,
-             decimal: DecimalOpt = None) -> None:
+             decimal: DecimalOpt = None, max_columns: MaxColumnsOpt = MAX_OTHER_COLUMNS) -> None:
     """Fit every candidate effect the data can test, rank them by BIC, test what remains, and give a verdict."""
     from ..fitting.diagnose import diagnose as run_diagnose
     from ..fitting.noise import fmt_p
     from ..reporting import plots
-    prob = _problem(config, data, plugin, error_model, sigma, set_, delimiter, decimal)
+    prob = _problem(config, data, plugin, error_model, sigma, set_, delimiter, decimal, max_columns)
     outs = check({"--png": png, "--csv": csv}, [config, data], prob.joint, plots=["--png"], json_out=json_out)
     r = run_diagnose(prob, robust=robust)
     if deliver(r, json_out, csv=outs["--csv"], write_csv=lambda path: _write_rows(path, r["rows"], r),
@@ -252,7 +263,8 @@ def fit(config: ConfigReq, data: DataArg,
                                                     "TOML at their values (default: refit them too).")] = False,
         json_out: JsonOpt = False, png: PngOpt = None, csv: RowsCsvOpt = None, plugin: PluginOpt = None,
         error_model: ErrorModelOpt = "auto", sigma: SigmaOpt = None, robust: RobustOpt = False,
-        set_: SetOpt = None, delimiter: DelimiterOpt = None, decimal: DecimalOpt = None) -> None:
+        set_: SetOpt = None, delimiter: DelimiterOpt = None, decimal: DecimalOpt = None,
+        max_columns: MaxColumnsOpt = MAX_OTHER_COLUMNS) -> None:
     """Fit effects and/or config inputs to measurements (bounded least squares) and show the error fall.
 
     Effects already in the TOML are refitted together with the new ones (as diagnose does),
@@ -263,7 +275,7 @@ def fit(config: ConfigReq, data: DataArg,
     from ..reporting import plots
     if not with_ and not free:
         raise typer.BadParameter("name at least one --with EFFECT or --free INPUT", param_hint="--with/--free")
-    prob = _problem(config, data, plugin, error_model, sigma, set_, delimiter, decimal)
+    prob = _problem(config, data, plugin, error_model, sigma, set_, delimiter, decimal, max_columns)
     outs = check({"--write": write, "--png": png, "--csv": csv}, [config, data], prob.joint,
                  force=["--write"] if force else [], plots=["--png"], json_out=json_out)
     write = outs["--write"]

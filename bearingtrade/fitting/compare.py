@@ -15,12 +15,13 @@ from typing import Any
 
 import numpy as np
 
-from ..effects import EffectSetting
+from ..effects import CONDITIONS, EffectSetting
 from ..model.checks import lost_preload_warning, preload_lost
 from ..spec import INPUTS
 from .noise import LACK_OF_FIT_ALPHA
 from .problem import Problem
 from .residuals import residual_structure
+from .screen import MAX_OTHER_COLUMNS, screen_columns, screen_note
 
 PERIODIC_COLUMNS = ("rotation_deg", "angle_deg")
 #: What would give a data set a noise floor (said whenever it has none).
@@ -53,8 +54,15 @@ def structure(problem: Problem, pred: np.ndarray, k: int = 0):
     sel = structure_rows(problem)
     columns = problem.columns if sel is None else {c: np.broadcast_to(v, (problem.n,))[sel]
                                                     for c, v in problem.columns.items()}
-    report = residual_structure(columns, z if sel is None else z[sel], periodic=PERIODIC_COLUMNS,
+    z = z if sel is None else z[sel]
+    cap = getattr(problem, "max_other_columns", MAX_OTHER_COLUMNS)  # a wide file: see fitting.screen
+    columns, dropped = screen_columns(columns, z, problem.inputs, cap)
+    report = residual_structure(columns, z, periodic=PERIODIC_COLUMNS,
                                 sigma_known=problem.known_scale or problem.floor.pure is not None)
+    if dropped:
+        report.skipped.append({"test": "screen", "columns": dropped,
+                               "reason": screen_note(dropped, len(columns) - len(set(columns) & (
+                                   set(problem.inputs) | set(CONDITIONS))), cap)})
     if sel is not None:
         report.method += (f"; on a random subsample of {STRUCTURE_ROWS} of the {problem.n} rows (seed "
                           f"{STRUCTURE_SEED}): independent rows beyond that add no useful power")
@@ -139,7 +147,10 @@ def _band_items(problem: Problem) -> tuple[list[dict[str, Any]], list[str]]:
         if key in INPUTS:
             nominal = np.asarray(problem.inputs[key], dtype=float)
             lo, hi = np.empty(problem.n), np.empty(problem.n)
-            for u in np.unique(nominal):
+            fast = _affine_band(key, item, src, nominal, input_range(key), parse_distribution, notes)
+            if fast is not None:
+                lo, hi = fast
+            for u in (np.unique(nominal) if fast is None else ()):
                 d = item if (u == item.nominal or src is None) else \
                     parse_distribution(key, src, float(u), input_range(key))
                 sel = nominal == u
@@ -153,6 +164,44 @@ def _band_items(problem: Problem) -> tuple[list[dict[str, Any]], list[str]]:
                 notes.append(item.truncation["text"])
         items.append({"key": key, "text": text, "dist": item, "low": lo, "high": hi, "nominal": nominal})
     return items, notes
+
+
+#: Distinct nominal values of an input above which its band is rebased in one vectorised step (when exact).
+_AFFINE_MIN_VALUES = 64
+#: Truncation notes kept when the band of many distinct nominals is truncated (the rest are counted).
+_AFFINE_NOTES = 3
+
+
+def _affine_band(key, item, src, nominal, valid, parse, notes):
+    """The band ends of ``src`` rebased on every row's nominal at once, or None to take them one by one.
+
+    A +/- band form (``"10%"``, an absolute half-width) has ends ``u -/+ h(u)`` with ``h`` constant or
+    proportional to the nominal ``u``, truncated to the valid range. With 10^6 distinct nominals (a
+    preload per row), parsing the form once per value cost ~100 s; here it is parsed at three values,
+    ``h`` is confirmed affine in ``u`` there (to 1e-12), and the ends follow for every row. Truncation
+    notes are taken from the first rows truncated, and the rest counted.
+    """
+    u = np.unique(nominal)
+    if u.size < _AFFINE_MIN_VALUES or src is None:
+        return None
+    probes = [float(u[0]), float(u[u.size // 2]), float(u[-1])]
+    ds = [parse(key, src, p, valid) for p in probes]
+    if any(d.half_width is None or d.nominal is None for d in ds):
+        return None
+    h = np.array([d.half_width for d in ds])
+    slope = (h[2] - h[0]) / (probes[2] - probes[0])
+    if abs(h[0] + slope * (probes[1] - probes[0]) - h[1]) > 1e-12 * max(abs(h).max(), 1e-300):
+        return None
+    half = h[0] + slope * (nominal - probes[0])
+    lo, hi = valid.clip(nominal - half), valid.clip(nominal + half)
+    cut = np.unique(nominal[(lo != nominal - half) | (hi != nominal + half)])
+    for v in cut[:_AFFINE_NOTES]:
+        text = parse(key, src, float(v), valid).truncation["text"]
+        if text and text not in notes:
+            notes.append(text)
+    if cut.size > _AFFINE_NOTES:
+        notes.append(f"{key}: the band is truncated the same way at {cut.size - _AFFINE_NOTES} more nominal values")
+    return lo, hi
 
 
 def _predictor(problem: Problem, settings):
