@@ -12,7 +12,8 @@ The package is grouped by layer, imports running downward only (``tests/test_arc
 holds the line): ``errors``/``units``/``spec``/``files`` (base), ``mechanics`` (pure physics),
 ``effects``, ``model``, ``studies`` and ``fitting``, ``io``, ``reporting``, ``cli``.
 
-Only numpy is imported here; scipy and matplotlib are imported by the functions that need them.
+Nothing heavy is imported here: the names below load their modules on first use, and scipy and matplotlib
+are imported by the functions that need them.
 
 Reference
 ---------
@@ -23,11 +24,33 @@ K. L. Johnson, "A model for Coulomb torque hysteresis in ball bearings", Int. J.
 reading of the paper's typos and ambiguous steps is in ``docs/interpretation.md``.
 """
 
-from .effects import CONDITIONS, Effect, EffectContext, Param, effect
 from .errors import BearingtradeError, ConfigError, DataError, FitError, InputError, PluginError
-from .model import Evaluation, Joint, evaluate, torque
-from .spec import INPUT_KEYS, INPUTS
 from .version import __version__
+
+#: The facade's names and the module each comes from, imported on first use (PEP 562): ``import
+#: bearingtrade`` (and ``bearingtrade --version``) then costs no numpy, and a command imports only
+#: what it uses.
+_LAZY = {"CONDITIONS": "effects", "Effect": "effects", "EffectContext": "effects", "Param": "effects",
+         "effect": "effects", "Evaluation": "model", "Joint": "model", "evaluate": "model", "torque": "model",
+         "INPUT_KEYS": "spec", "INPUTS": "spec"}
+_SUBPACKAGES = {"effects", "model", "mechanics", "studies", "fitting", "io", "reporting", "cli", "spec", "units",
+                "files"}
+
+
+def __getattr__(name: str):
+    import importlib
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+    elif name in _SUBPACKAGES:
+        value = importlib.import_module(f"{__name__}.{name}")
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY) | _SUBPACKAGES)
 
 
 #: The paper whose model and Table 1 joint this package implements.

@@ -36,7 +36,11 @@ def grid_case(n_side: int, name: str):
     loads = np.geomspace(1, 1e4, n_side)
     secs = best_of(lambda: sweeps.torque_map(JOINT, betas, loads))
     pts = n_side * n_side
-    results.append({"name": name, "points": pts, "seconds": secs, "points_per_s": pts / secs})
+    row = {"name": name, "points": pts, "seconds": secs, "points_per_s": pts / secs}
+    if pts >= 10**6:  # issue 19: never below 6.7 M points/s (the figure before it); 10^7 is the stretch goal
+        row.update(target_points_per_s=6.7e6, stretch_points_per_s=1e7,
+                   stretch="met" if pts / secs >= 1e7 else "not reached")
+    results.append(row)
     return pts / secs
 
 
@@ -57,34 +61,6 @@ def scalar_case(vector_rate: float):
     rate = 1000 / secs
     results.append({"name": "scalar_loop_1e3", "points": 1000, "seconds": secs, "points_per_s": rate})
     results.append({"name": "scalar_vs_vectorised", "speedup": vector_rate / rate})
-
-
-def startup_case(runs: int = 9):
-    """``torque --json`` against ``python -c "import numpy"``, interleaved, median of each.
-
-    As an installed package runs: with bytecode caching (``PYTHONDONTWRITEBYTECODE`` unset for the
-    child, one warm-up run writes the caches). Where the environment forbids the caches (this
-    workspace sets ``PYTHONDONTWRITEBYTECODE=1``), every run compiles the whole package first; that
-    ratio is reported too, as ``ratio_without_bytecode_cache``, for information.
-    """
-    exe = Path(sys.executable).with_name("bearingtrade")
-    cmd = [str(exe), "torque", str(ROOT / "configs" / "hinge.toml"), "--json"]
-    ref = [sys.executable, "-c", "import numpy"]
-
-    def ratio(env):
-        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, env=env)  # warm-up: writes the caches
-        tc, tn = [], []
-        for _ in range(runs):  # interleaved, back to back
-            for c, store in ((ref, tn), (cmd, tc)):
-                t0 = time.perf_counter()
-                subprocess.run(c, check=True, stdout=subprocess.DEVNULL, env=env)
-                store.append(time.perf_counter() - t0)
-        return statistics.median(tc), statistics.median(tn)
-    cached = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
-    cli, npy = ratio(cached)
-    cli_nc, npy_nc = ratio(dict(os.environ, PYTHONDONTWRITEBYTECODE="1"))
-    results.append({"name": "startup_torque_json", "seconds": cli, "numpy_import_seconds": npy, "ratio": cli / npy,
-                    "target_ratio": 2.0, "bytecode_cache": True, "ratio_without_bytecode_cache": cli_nc / npy_nc})
 
 
 def diagnose_case(rows: int = 10_000):
@@ -128,12 +104,15 @@ def map_cli_case():
 
 
 #: Other benchmark modules, each with cases() -> list of dicts (one JSON line each), in run order.
-MODULES = ("bench_mechanics", "bench_studies", "bench_residuals", "bench_outputs", "bench_traces")
+#: ``make bench`` runs this file's library cases and bench_cli (the command line as a separate process,
+#: a few minutes); ``python benchmarks/bench.py all`` adds the library modules (about 10 more minutes).
+MODULES = ("bench_cli", "bench_mechanics", "bench_studies", "bench_residuals", "bench_outputs", "bench_traces")
+DEFAULT_MODULES = ("bench", "bench_cli")
 
 #: Stated targets: figure key -> (target key, sense). "max": the figure must not exceed the target.
 TARGETS = (("seconds", "target_seconds", "max"), ("ratio", "target_ratio", "max"),
            ("peak_MB", "target_MB", "max"), ("peak_MiB", "target_MiB", "max"),
-           ("points_per_s", "target_points_per_s", "min"))
+           ("points_per_s", "target_points_per_s", "min"), ("exit", "target_exit", "eq"))
 
 
 def verdicts(r: dict) -> list[str]:
@@ -141,6 +120,10 @@ def verdicts(r: dict) -> list[str]:
     out = []
     for fig, tgt, sense in TARGETS:
         if tgt in r and fig in r and r[fig] is not None:
+            if sense == "eq":
+                ok = r[fig] == [r[tgt]]
+                out.append(f"{fig} {r[fig]} == [{r[tgt]}]: {'met' if ok else 'MISSED'}")
+                continue
             ok = r[fig] <= r[tgt] if sense == "max" else r[fig] >= r[tgt]
             sign = "<=" if sense == "max" else ">="
             out.append(f"{fig} {r[fig]:.3g} {sign} {r[tgt]:g}: {'met' if ok else 'MISSED'}")
@@ -155,6 +138,9 @@ def figure(r: dict) -> str:
         return f"torque {r['torque_Nm']:.5g} N*m (independent value {r['expected_Nm']:.4g})"
     if "speedup" in r:
         return f"vectorised / scalar = {r['speedup']:,.0f}x"
+    if r.get("reference"):
+        return (f"{r['seconds']:.3f} s = {r['ratio']:.2f}x {r['reference']} ({r['ref_seconds']:.3f} s; cpu "
+                f"{r['cpu_ratio']:.2f}x), peak {r['peak_MiB']:.0f} MiB, median of {r['runs']}")
     if r.get("name") == "startup_torque_json":
         return f"{r['seconds']:.3f} s = {r['ratio']:.2f}x 'import numpy' ({r['numpy_import_seconds']:.3f} s)"
     parts = []
@@ -166,18 +152,19 @@ def figure(r: dict) -> str:
 
 
 def main(argv: list[str]) -> int:
-    only = set(argv)  # optional: names of modules to run (bench, bench_mechanics, ...)
-    if not only or "bench" in only:
+    only = set(argv) or set(DEFAULT_MODULES)  # names of modules to run (bench, bench_cli, ...), or all
+    if "all" in only:
+        only = {"bench", *MODULES}
+    if "bench" in only:
         rates = [grid_case(100, "grid_1e4"), grid_case(316, "grid_1e5"), grid_case(1000, "grid_1e6")]
         scalar_case(rates[-1])
-        startup_case()
         diagnose_case()
         memory_case()
         map_cli_case()
     sys.path.insert(0, str(Path(__file__).parent))
     import importlib
     for name in MODULES:
-        if only and name not in only:
+        if name not in only:
             continue
         t0 = time.perf_counter()
         results.extend(importlib.import_module(name).cases())

@@ -26,7 +26,6 @@ import warnings
 from pathlib import Path
 from typing import Annotated, Any, Callable, Iterable, Optional, Sequence
 
-import numpy as np
 import typer
 import typer.main
 from typer.core import TyperGroup
@@ -180,6 +179,7 @@ def guarded(func: Callable) -> Callable:
         _STATE["stdout_taken"] = False
         if sys.stdout is None:  # started with stdout closed (cmd >&-): nothing could be printed
             fail("standard output is closed: nothing can be printed (redirect it to a file or /dev/null)", 2)
+        import numpy as np
         try:
             with np.errstate(all="ignore"), warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
@@ -321,6 +321,7 @@ def said_written(con, **paths: Optional[Path]) -> None:
 
 def sig(x, n: int = 4) -> str:
     """``x`` to ``n`` significant figures; '-' for a missing or non-finite value (never 'nan')."""
+    import numpy as np
     if x is None or not isinstance(x, (int, float, np.integer, np.floating)) or not math.isfinite(float(x)):
         return "-"
     return f"{float(x):.{n}g}"
@@ -375,6 +376,7 @@ def exclusive(chosen: str, others: Sequence[str], *params: str) -> None:
 
 
 def linspace_checked(lo: float, hi: float, steps: int, name: str, *, positive: bool = False):
+    import numpy as np
     if not (math.isfinite(lo) and math.isfinite(hi)):
         raise typer.BadParameter("--from and --to must be finite", param_hint=name)
     if hi <= lo:

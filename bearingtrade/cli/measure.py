@@ -69,9 +69,9 @@ def _problem(config, data, plugin, error_model, sigma=None, sets=None, delimiter
 
 
 def _write_rows(path, rows: dict, report: dict) -> None:
-    from ..io.outputs import write_csv
-    from ..reporting.reports import csv_identity, rows_csv
-    write_csv(path, *rows_csv(rows), comments=csv_identity(report))
+    from ..io.outputs import write_csv_columns
+    from ..reporting.reports import csv_identity
+    write_csv_columns(path, rows, comments=csv_identity(report))
 
 
 def _print_preamble(con, r) -> None:

@@ -564,6 +564,44 @@ def write_csv_blocks(path: str | Path, header: list[str], blocks, comments: Iter
     return atomic_write(path, _w)
 
 
+#: Rows per block of :func:`write_csv_columns` (bounded memory, few Python calls per block).
+CSV_BLOCK_ROWS = 1 << 16
+_NONFINITE_CELL = re.compile(r"(?<![^,\n])(?:-?inf|nan)(?![^,\n])")
+
+
+def write_csv_columns(path: str | Path, columns: Mapping[str, object], comments: Iterable[str] = ()) -> Path:
+    """CSV of equal-length columns (name -> 1-D array), one header line, written block by block.
+
+    The same cells as :func:`write_csv` of the rows: booleans as 0/1, integers as integers, floats as
+    ``%.10g`` and non-finite ones blank; ``-`` is stdout. Each block of :data:`CSV_BLOCK_ROWS` rows is
+    formatted by one ``%`` operation (10^6 rows x 12 columns: ~2 s instead of ~30 s row by row). A column
+    that is not numeric (text labels) sends the whole table through :func:`write_csv`.
+    """
+    import numpy as np
+    names = list(columns)
+    arrays = [np.asarray(columns[k]) for k in names]
+    n = max((a.size for a in arrays), default=0)
+    arrays = [np.broadcast_to(a.ravel() if a.size == n else a, (n,)) for a in arrays]
+    if any(a.dtype.kind not in "biuf" for a in arrays):
+        rows = ([int(v) if isinstance(v, (bool, np.bool_, np.integer)) else v for v in row]
+                for row in zip(*(a.tolist() for a in arrays)))
+        return write_csv(path, names, rows, comments)
+    fmt = ",".join("%d" if a.dtype.kind in "biu" else "%.10g" for a in arrays) + "\n"
+
+    def _w(fh):
+        for c in comments:
+            fh.write(f"# {c}\n")
+        fh.write(",".join(names) + "\n")
+        for start in range(0, n, CSV_BLOCK_ROWS):
+            block = np.column_stack([a[start:start + CSV_BLOCK_ROWS].astype(float) for a in arrays]) if arrays \
+                else np.empty((0, 0))
+            text = (fmt * block.shape[0]) % tuple(block.ravel().tolist())
+            if not np.all(np.isfinite(block)):
+                text = _NONFINITE_CELL.sub("", text)
+            fh.write(text)
+    return atomic_write(path, _w)
+
+
 # ----------------------------------------------------------------------------- plots
 
 def plot_format(path: str | Path) -> str:
