@@ -8,7 +8,8 @@ and add one line here (name -> module); ``tests/test_cli_registry.py`` checks th
 """
 
 #: command name -> module of bearingtrade.cli that registers it, in the order ``--help`` shows them:
-#: the torque first, then the trade studies, measurement, rig traces, uncertainty, the effects last.
+#: the torque first, then the trade studies, measurement, rig traces, uncertainty, the review report, the
+#: effects last.
 COMMANDS: dict[str, str] = {
     "torque": "trade",
     "sweep-angle": "trade",
@@ -24,5 +25,6 @@ COMMANDS: dict[str, str] = {
     "uncertainty": "studies",
     "sensitivity": "studies",
     "margin": "studies",
+    "report": "report",
     "effects": "measure",
 }
