@@ -15,8 +15,9 @@ speed moves both):
 * ``cli_wide_{compare,diagnose}``: the two model columns plus 3000 logged channels, 40 rows:
   <= 15 s, exit 0 (the structure tests screen the channels, with a note).
 
-Wall time is a monotonic clock around each child; CPU time and peak RSS are the child's own
-(``os.wait4``). Start-up runs with bytecode caching (``PYTHONDONTWRITEBYTECODE`` unset for the
+Wall time is a monotonic clock around each child; CPU time and peak RSS are the child's own, from GNU
+``/usr/bin/time`` where it is installed (else ``os.wait4``, whose peak counts this process's pages
+copied into the child before its exec). Start-up runs with bytecode caching (``PYTHONDONTWRITEBYTECODE`` unset for the
 child, one warm-up run writes the caches), as an installed package runs.
 
 Run alone: ``python benchmarks/bench_cli.py`` (3-6 minutes on 2 shared cores). ``BENCH_RUNS`` sets the
@@ -43,20 +44,31 @@ ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
 ENV.setdefault("COLUMNS", "80")
 
 
+#: GNU time reports the peak RSS of the command alone. ``ru_maxrss`` of a child forked from this (large)
+#: process counts the parent's pages copied before the exec, so without it the peak reads too high.
+GNU_TIME = "/usr/bin/time" if Path("/usr/bin/time").exists() else None
+
+
 def run(cmd: list[str], stdout=None) -> dict:
     """One child process: wall [s], cpu [s] (user + system), peak RSS [MiB], exit status."""
     out = open(stdout, "wb") if stdout else subprocess.DEVNULL
-    try:
-        t0 = time.perf_counter()
-        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL, env=ENV,
-                                cwd=ROOT)
-        _, status, ru = os.wait4(proc.pid, 0)
-        wall = time.perf_counter() - t0
-        proc.returncode = os.waitstatus_to_exitcode(status)
-    finally:
-        if stdout:
-            out.close()
-    return {"wall": wall, "cpu": ru.ru_utime + ru.ru_stime, "peak_MiB": ru.ru_maxrss / 1024, "rc": proc.returncode}
+    with tempfile.NamedTemporaryFile("r", suffix=".time") as tf:
+        full = [GNU_TIME, "-q", "-o", tf.name, "-f", "%M %U %S", *cmd] if GNU_TIME else cmd
+        try:
+            t0 = time.perf_counter()
+            proc = subprocess.Popen(full, stdout=out, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL, env=ENV,
+                                    cwd=ROOT)
+            _, status, ru = os.wait4(proc.pid, 0)
+            wall = time.perf_counter() - t0
+            rc = os.waitstatus_to_exitcode(status)
+        finally:
+            if stdout:
+                out.close()
+        fields = tf.read().split() if GNU_TIME else []
+    if len(fields) >= 3:
+        kib, user, system = float(fields[-3]), float(fields[-2]), float(fields[-1])
+        return {"wall": wall, "cpu": user + system, "peak_MiB": kib / 1024, "rc": rc}
+    return {"wall": wall, "cpu": ru.ru_utime + ru.ru_stime, "peak_MiB": ru.ru_maxrss / 1024, "rc": rc}
 
 
 def paired(cmd: list[str], ref: list[str], runs: int, stdout=None, warmup: bool = False) -> dict:
