@@ -15,6 +15,7 @@ from .common import (DecimalOpt, DelimiterOpt, DetailOpt, JsonOpt, PluginOpt, Pn
                      console, deliver, detail_hint, guarded, headline, load, said_written, say, sci, sentences, show,
                      sig, warn)
 from .render import Column
+from ..fitting.screen import MAX_OTHER_COLUMNS
 
 ErrorModelOpt = Annotated[str, typer.Option("--error-model", help="auto (sigma if the data or a declaration give "
                                             "it; else angle for breakaway data, relative for torques, stroke for "
@@ -48,6 +49,10 @@ ReplicateTolOpt = Annotated[Optional[list[str]], typer.Option(
     "--replicate-tol", help="COLUMN=TOL (repeatable): rows whose condition COLUMN differs by at most TOL [the "
     "column's unit] count as the same setting when replicates are found, e.g. temperature_C=0.2.",
     show_default=False)]
+MaxColumnsOpt = Annotated[int, typer.Option("--max-columns", min=0, help="A wide file: the residual-structure "
+                                            "tests take the columns the model and effects use plus at most this "
+                                            "many others, the ones most rank-correlated with the residual; the "
+                                            "rest are named in a note.")]
 RowsCsvOpt = Annotated[Optional[Path], typer.Option("--csv", help="Write the per-row predictions and residuals "
                                                     "(error = predicted - measured) as CSV to this file ('-' for "
                                                     "stdout).", show_default=False)]
@@ -100,7 +105,8 @@ def _parse_tol(items) -> dict[str, float]:
 
 
 def _problem(config, data, plugin, error_model, sigma=None, sets=None, delimiter=None, decimal=None,
-             exclude=None, drop_blocks=False, resolution=None, replicate_tol=None):
+             exclude=None, drop_blocks=False, resolution=None, replicate_tol=None,
+             max_columns: int = MAX_OTHER_COLUMNS):
     from ..fitting.noise import declared_from_text
     from ..fitting.problem import ERROR_MODELS, Problem
     from ..io.measurements import read_measurements
@@ -124,15 +130,16 @@ def _problem(config, data, plugin, error_model, sigma=None, sets=None, delimiter
     for n in d.notes:
         warn(f"{data}: {n}")
     prob = Problem(joint, d, error_model, declared)
+    prob.max_other_columns = max_columns  # read by fitting.compare.structure (fitting.screen)
     for n in prob.notes:
         warn(f"{data}: {n}")
     return prob
 
 
 def _write_rows(path, rows: dict, report: dict) -> None:
-    from ..io.outputs import write_csv
-    from ..reporting.reports import csv_identity, rows_csv
-    write_csv(path, *rows_csv(rows), comments=csv_identity(report))
+    from ..io.outputs import write_csv_columns
+    from ..reporting.reports import csv_identity
+    write_csv_columns(path, rows, comments=csv_identity(report))
 
 
 def _title(r, what: str) -> str:
@@ -166,6 +173,9 @@ def _print_context(con, r) -> None:
 
 
 def _print_structure(con, struct, title="Residual structure", sentences_too: bool = True) -> None:
+    for s in (struct or {}).get("skipped", []):
+        if s["test"] == "screen":
+            say(con, f"note: {s['reason']}", "yellow")
     if not struct or not struct["findings"]:
         return
     from ..fitting.noise import fmt_p
@@ -224,12 +234,12 @@ def compare(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: Pn
             set_: SetOpt = None, delimiter: DelimiterOpt = None, decimal: DecimalOpt = None,
             exclude: ExcludeOpt = None, drop_repeated_blocks: DropBlocksOpt = False,
             resolution: ResolutionOpt = None, replicate_tol: ReplicateTolOpt = None,
-            detail: DetailOpt = False) -> None:
+            max_columns: MaxColumnsOpt = MAX_OTHER_COLUMNS, detail: DetailOpt = False) -> None:
     """Compare the model with measurements: errors, noise floor, lack of fit, residual structure, outliers."""
     from ..fitting.compare import compare as run_compare
     from ..reporting import plots
     prob = _problem(config, data, plugin, error_model, sigma, set_, delimiter, decimal, exclude,
-                    drop_repeated_blocks, resolution, replicate_tol)
+                    drop_repeated_blocks, resolution, replicate_tol, max_columns)
     outs = check({"--png": png, "--csv": csv}, [config, data], prob.joint, plots=["--png"], json_out=json_out)
     r = run_compare(prob)
     if deliver(r, json_out, csv=outs["--csv"], write_csv=lambda path: _write_rows(path, r["rows"], r),
@@ -308,6 +318,7 @@ def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: P
              robust: RobustOpt = False, set_: SetOpt = None, delimiter: DelimiterOpt = None,
              decimal: DecimalOpt = None, exclude: ExcludeOpt = None, drop_repeated_blocks: DropBlocksOpt = False,
              resolution: ResolutionOpt = None, replicate_tol: ReplicateTolOpt = None, detail: DetailOpt = False,
+             max_columns: MaxColumnsOpt = MAX_OTHER_COLUMNS,
              write_plugin: Annotated[Optional[Path], typer.Option(
                  "--write-plugin", help="Write a proposed term (when no library effect reaches the noise) as a "
                  "plug-in effect file (.py) to fit with `fit --plugin FILE --with NAME`.", show_default=False)] = None,
@@ -323,7 +334,7 @@ def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: P
         from ..io.plugin_file import check_plugin_path
         check_plugin_path(write_plugin, force)
     prob = _problem(config, data, plugin, error_model, sigma, set_, delimiter, decimal, exclude,
-                    drop_repeated_blocks, resolution, replicate_tol)
+                    drop_repeated_blocks, resolution, replicate_tol, max_columns)
     outs = check({"--png": png, "--csv": csv, "--write-plugin": write_plugin}, [config, data], prob.joint,
                  plots=["--png"], json_out=json_out)
     r = run_diagnose(prob, robust=robust)
@@ -457,7 +468,7 @@ def fit(config: ConfigReq, data: DataArg,
         set_: SetOpt = None, delimiter: DelimiterOpt = None, decimal: DecimalOpt = None,
         exclude: ExcludeOpt = None, drop_repeated_blocks: DropBlocksOpt = False,
         resolution: ResolutionOpt = None, replicate_tol: ReplicateTolOpt = None,
-        detail: DetailOpt = False) -> None:
+        max_columns: MaxColumnsOpt = MAX_OTHER_COLUMNS, detail: DetailOpt = False) -> None:
     """Fit effects and/or config inputs to measurements (bounded least squares) and show the error fall.
 
     Effects already in the TOML are refitted together with the new ones (as diagnose does),
@@ -469,7 +480,7 @@ def fit(config: ConfigReq, data: DataArg,
     if not with_ and not free:
         raise typer.BadParameter("name at least one --with EFFECT or --free INPUT", param_hint="--with/--free")
     prob = _problem(config, data, plugin, error_model, sigma, set_, delimiter, decimal, exclude,
-                    drop_repeated_blocks, resolution, replicate_tol)
+                    drop_repeated_blocks, resolution, replicate_tol, max_columns)
     outs = check({"--write": write, "--png": png, "--csv": csv}, [config, data], prob.joint,
                  force=["--write"] if force else [], plots=["--png"], json_out=json_out)
     write = outs["--write"]
