@@ -80,6 +80,8 @@ def _print_preamble(con, r) -> None:
         say(con, f"trace: {r['trace']['reduction']}; the model: {r['trace']['model_form']}")
     if r.get("unit_hint"):
         say(con, f"units? {r['unit_hint']['message']}.", "bold red")
+    elif r.get("model_mismatch"):
+        say(con, f"scale: {r['model_mismatch']['message']}.", "yellow")
 
 
 def _print_structure(con, struct, title="Residual structure") -> None:

@@ -8,7 +8,12 @@ or ``--plugin``; it is then listed, fitted, diagnosed and plotted like them.
 
 Two kinds:
 
-* ``kind="torque"``: the function returns a torque  [N*m] added to the total.
+* ``kind="torque"``: the function returns a torque  [N*m] added to the total. On a rig trace
+  (signed torque) a torque effect is friction: it adds to the running torque's magnitude and
+  takes the direction of motion's sign. Declared ``fixed_sign=True`` it does not: its value is
+  added to the signed torque as it is, whatever the direction (a rig's zero offset, a gravity
+  unbalance, a cable's preload; the built-in ``rig_offset``). On a table of magnitudes there is
+  no direction, and a fixed-sign torque adds to the magnitude like any other.
 * ``kind="input"``: the function returns a dict of changed model inputs (for
   example ``{"axial_preload_N": ...}``); the core model is then re-evaluated
   with them.
@@ -110,6 +115,7 @@ class Effect:
     nonnegative: bool = False
     source: str = "built-in"
     fit_hint: str = ""
+    fixed_sign: bool = False
 
     @property
     def fitted_params(self) -> dict[str, Param]:
@@ -123,7 +129,7 @@ class Effect:
         return {
             "name": self.name, "kind": self.kind, "physics": self.physics, "formula": self.formula,
             "citation": self.citation, "needs": list(self.needs), "changes": list(self.changes),
-            "source": self.source,
+            "source": self.source, "fixed_sign": self.fixed_sign,
             "params": {k: {"default": p.default, "unit": p.unit, "bounds": [p.bounds[0], p.bounds[1]],
                            "fitted": p.fit, "doc": p.doc} for k, p in self.params.items()},
         }
@@ -161,8 +167,11 @@ def _check_declaration(name: str, kind: str, func: Callable, params: Mapping[str
 def effect(*, kind: str, physics: str, formula: str, params: Mapping[str, Param],
            needs: tuple[str, ...] | list[str] = (), citation: str = "", changes: tuple[str, ...] | list[str] = (),
            after_steady: bool = False, nonnegative: bool = False, name: str | None = None,
-           fit_hint: str = "") -> Callable[[Callable], Effect]:
+           fit_hint: str = "", fixed_sign: bool = False) -> Callable[[Callable], Effect]:
     """Declare an effect. Used for the built-ins and for user plug-ins alike.
+
+    ``fixed_sign=True`` (torque effects only): on a trace the torque keeps its own sign instead of
+    following the direction of motion (see the module docstring).
 
     Example
     -------
@@ -177,9 +186,14 @@ def effect(*, kind: str, physics: str, formula: str, params: Mapping[str, Param]
         source = getattr(func, "__module__", "?")
         source = "built-in" if source.startswith("bearingtrade.effects") else source
         _check_declaration(ename, kind, func, params, tuple(changes), source)
+        if fixed_sign and kind != "torque":
+            raise PluginError(f"effect {ename!r} ({source}): fixed_sign applies to torque effects only")
+        if fixed_sign and after_steady:
+            raise PluginError(f"effect {ename!r} ({source}): a fixed-sign torque cannot also be after_steady")
         return Effect(name=ename, kind=kind, func=func, physics=physics.strip(), formula=formula,
                       params=dict(params), needs=tuple(needs), citation=citation, changes=tuple(changes),
-                      after_steady=after_steady, nonnegative=nonnegative, source=source, fit_hint=fit_hint)
+                      after_steady=after_steady, nonnegative=nonnegative, source=source, fit_hint=fit_hint,
+                      fixed_sign=bool(fixed_sign))
     return wrap
 
 

@@ -19,6 +19,19 @@ def seal_drag(ctx: EffectContext, torque_Nm: float) -> np.ndarray:
     return np.full(np.shape(ctx.inputs["axial_preload_N"]), 1.0) * torque_Nm
 
 
+@effect(kind="torque", fixed_sign=True,
+        physics="The rig's torque reading has a zero offset (load-cell zero, gravity unbalance, cable preload): "
+                "a constant torque of fixed sign, whatever the direction of motion.",
+        formula="T_measured = T_friction(direction) + b",
+        citation="a transducer's zero error; e.g. ISO 15242-1 (bearing torque rigs) on zeroing",
+        params={"offset_Nm": Param(0.0, "N*m", (-INF, INF), 1e-4, "zero offset b (signed)")},
+        fit_hint="a trace with motion both ways: the offset shifts both strokes alike, friction reverses with them "
+                 "(on a table of magnitudes it is a constant drag, as seal_drag)")
+def rig_offset(ctx: EffectContext, offset_Nm: float) -> np.ndarray:
+    # On a trace (model.trace) this is added to the signed torque, not to the running torque's magnitude.
+    return np.full(np.shape(ctx.inputs["axial_preload_N"]), 1.0) * offset_Nm
+
+
 @effect(kind="torque", nonnegative=True, needs=("speed_deg_s",),
         physics="Lubricant (grease or oil film) shear adds a drag proportional to the joint rate.",
         formula="T = c * omega,  omega = speed_deg_s * pi/180",
@@ -83,6 +96,6 @@ def dahl(ctx: EffectContext, rest_slope_Nm_per_rad: float) -> np.ndarray:
 
 
 BUILTIN_EFFECTS: dict[str, Effect] = {e.name: e for e in
-                                      (seal_drag, viscous_drag, preload_error, thermal_preload, load_friction, dahl)}
+                                      (seal_drag, rig_offset, viscous_drag, preload_error, thermal_preload, load_friction, dahl)}
 
 

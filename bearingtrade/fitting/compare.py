@@ -74,11 +74,20 @@ def row_table(problem: Problem, pred: np.ndarray, k: int = 0, outlier_index=()) 
             **{c: v for c, v in problem.columns.items()}}
 
 
-def agreement(problem: Problem, fitness, struct, outliers, unit_hint, rms_pct, rmse_Nm) -> dict[str, Any]:
-    """The one-sentence statement of how model and data agree, built only on what the evidence supports."""
+def agreement(problem: Problem, fitness, struct, outliers, unit_hint, rms_pct, rmse_Nm, mismatch=None
+              ) -> dict[str, Any]:
+    """The one-sentence statement of how model and data agree, built only on what the evidence supports.
+
+    A unit slip (``unit_hint``: one factor fits every row) withholds the rest; a large factor that is no
+    unit slip (``mismatch``) leads the statement and the rest follows.
+    """
     sig = struct.significant
     if unit_hint:
         return {"kind": "scale_mismatch", "message": unit_hint["message"] + "."}
+    if mismatch:
+        rest = agreement(problem, fitness, struct, outliers, None, rms_pct, rmse_Nm)
+        return {"kind": rest["kind"], "model_mismatch": True,
+                "message": mismatch["message"][0].upper() + mismatch["message"][1:] + ". " + rest["message"]}
     misfit = (f"an unexplained rms of {rms_pct:.3g} % ({rmse_Nm:.3g} N*m)" if rms_pct is not None
               else f"an unexplained rms of {rmse_Nm:.3g} N*m")
     if not problem.floor.exists:
@@ -391,6 +400,7 @@ def compare(problem: Problem) -> dict[str, Any]:
     struct = structure(problem, pred)
     outl = problem.outliers(pred)
     hint = problem.unit_hint(pred)
+    mismatch = problem.mismatch(pred)
     err = pred - problem.y
     resid = problem.weighted(pred)
     order = worst_rows(np.abs(resid), 5)
@@ -405,8 +415,9 @@ def compare(problem: Problem) -> dict[str, Any]:
     lost_note = [lost_preload_warning(lost, problem.n, "rows")] if lost else []
     return {
         **problem.summary(), "metrics": m, "fitness": fitness.to_dict(), "structure": struct.to_dict(),
-        "outliers": {k: v for k, v in outl.items() if k != "index"}, "unit_hint": hint,
-        "agreement": agreement(problem, fitness, struct, outl, hint, m["rms_pct"], m["rmse_Nm"]),
+        "outliers": {k: v for k, v in outl.items() if k != "index"}, "unit_hint": hint, "model_mismatch": mismatch,
+        "scale_check": problem.scale_check(pred),
+        "agreement": agreement(problem, fitness, struct, outl, hint, m["rms_pct"], m["rmse_Nm"], mismatch),
         "worst_rows": worst, "band_Nm": band,
         "uncertainty_verdict": _band_verdict(problem, pred, band) if band else None, "trends": trends,
         "rows": row_table(problem, pred, 0, outl["index"]), "sigma_label": problem.sigma_label,

@@ -71,6 +71,10 @@ def candidates_for(problem: Problem, registry: dict[str, Effect] | None = None) 
     for eff in registry.values():
         if eff.name in on:
             continue
+        if eff.fixed_sign and eff.source == "built-in" and problem.data.trace is None and "seal_drag" in registry:
+            skipped.append({"effect": eff.name, "reason": "a fixed-sign torque on a table of magnitudes (no "
+                            "direction of motion) is a constant drag: tested as seal_drag"})
+            continue
         missing = [c for c in eff.needs if c not in problem.available_conditions]
         if missing:
             skipped.append({"effect": eff.name, "reason": f"needs column {', '.join(missing)}"})
@@ -335,6 +339,12 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
     verdict = _verdict(problem, null, results, cands, s_null, s_best, hint, robust_info, cv_null, follow, c_hat,
                        retune)
     final = verdict.pop("_final")
+    # a large factor between the data and the model the verdict rests on that is no unit slip: said first,
+    # and the verdict stands (a joint that is not the one modelled is not a unit alarm)
+    mismatch = None if hint else problem.mismatch(final.predicted)
+    if mismatch:
+        verdict["message"] = mismatch["message"][0].upper() + mismatch["message"][1:] + ". " + verdict["message"]
+        verdict["model_mismatch"] = mismatch["factor"]
     if retune is not None:  # the values of the model the verdict rests on (with the named effect, if any)
         retune["values"] = _retune_parts(retune, final)
         retune["text"] = _retune_sentence(retune, final) if retune["significant"] else ""
@@ -354,6 +364,7 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
         "structure": s_null.to_dict(), "structure_after_best": s_best.to_dict() if results else None,
         "trends": [f for f in s_null.findings if f["test"] == "kruskal"],
         "outliers": {k: v for k, v in outl.items() if k != "index"}, "robust": robust_info, "unit_hint": hint,
+        "model_mismatch": mismatch, "scale_check": problem.scale_check(final.predicted),
         "verdict": verdict, "rows": row_table(problem, final.predicted, final.k, outl["index"]),
         "sigma_label": problem.sigma_label, "notes": problem.data.notes + problem.notes,
     }
@@ -455,7 +466,7 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
     prefix = ""
     retuned = bool(retune and retune["significant"])
     if c_hat > 1.0:
-        prefix = (f"The best model's chi^2/dof is {c_hat:.3g}, above 1, so every BIC difference here is divided by "
+        prefix += (f"The best model's chi^2/dof is {c_hat:.3g}, above 1, so every BIC difference here is divided by "
                   f"that factor (a stated noise that is too small cannot inflate the evidence). ")
     if robust_info is not None:
         if robust_info["lines"]:

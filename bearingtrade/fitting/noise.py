@@ -65,8 +65,7 @@ UNIT_FACTORS = {
     "N*cm per N*m": 100.0,
     "kgf*cm per N*m": 100.0 / 9.80665,                # 10.20
 }
-#: A ratio counts as "near" a unit factor within this factor either way, if it is also far from 1.
-UNIT_NEAR = 1.5
+#: A slope k of measured on predicted is a unit question only beyond this factor from 1 (either way).
 UNIT_FAR_FROM_ONE = 3.0
 #: Smallest cos(theta) used for breakaway-angle weights (an angle of 90 deg would give zero scatter).
 MIN_COS_BREAKAWAY = math.sin(math.radians(1.0))
@@ -420,31 +419,117 @@ def lack_of_fit(rss: float, n: int, k: int, floor: NoiseFloor) -> Fitness:
 
 # ----------------------------------------------------------------------------- scale and outliers
 
-def unit_factor_hint(measured: np.ndarray, predicted: np.ndarray) -> dict[str, Any] | None:
-    """If measured/predicted sits near a unit factor (141.6 oz-in per N*m, ...) and far from 1, say so."""
-    ok = (measured > 0) & (predicted > 0)
-    if not np.any(ok):
+def scale_check(measured: np.ndarray, predicted: np.ndarray, sd: np.ndarray | float = 1.0) -> dict[str, Any]:
+    """How measured and predicted relate row by row: the weighted straight line ``measured = k predicted + b``.
+
+    A unit slip scales every row by one factor and adds nothing; an offset (a rig's zero, a
+    constant torque the model lacks) adds the same torque to every row; a joint that is simply
+    not the one modelled does neither exactly. So ``k`` and ``b`` are fitted together (weighted
+    least squares, weights ``1/sd``; the standard error of ``b`` from the line's own scatter, so
+    a stated noise that is wrong does not change it), and :func:`unit_factor_hint` names a unit
+    only when ``k`` is within :data:`UNIT_TOLERANCE` of a unit factor and ``b`` is consistent with
+    zero (within 2.5 standard errors, or below 5 % of the median ``|measured|``, which a factor 5 %
+    off could not be told from). When the predictions do not vary (one setting), ``k`` and
+    ``b`` cannot be told apart: ``k`` is then the ratio of the weighted means and ``b`` is taken as 0
+    (``separable`` False).
+
+    Returns a dict: ``k`` [-], ``b_Nm`` and ``b_se_Nm`` [N*m] (None when not separable),
+    ``separable``, ``b_consistent_with_zero``, ``n``, and ``spread``: the rms of ``measured - k
+    predicted`` over the rms of ``k predicted`` [-] (how well one factor alone fits every row).
+    """
+    y = np.asarray(measured, dtype=float)
+    x = np.asarray(predicted, dtype=float)
+    w = 1.0 / np.broadcast_to(np.asarray(sd, dtype=float), y.shape)
+    ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(w) & (w > 0)
+    x, y, w = x[ok], y[ok], w[ok]
+    n = int(x.size)
+    out: dict[str, Any] = {"k": None, "b_Nm": None, "b_se_Nm": None, "separable": False,
+                           "b_consistent_with_zero": None, "n": n}
+    if n == 0:
+        return out
+    ww = w ** 2
+    xm = float(np.sum(ww * x) / np.sum(ww))
+    spread = float(np.sqrt(np.sum(ww * (x - xm) ** 2) / np.sum(ww)))
+    if n >= 3 and spread > 1e-9 * max(float(np.max(np.abs(x))), 1e-300):
+        A = np.column_stack([x, np.ones(n)]) * w[:, None]
+        coef, *_ = np.linalg.lstsq(A, y * w, rcond=None)
+        k, b = float(coef[0]), float(coef[1])
+        r = (y - k * x - b) * w
+        s2 = float(np.sum(r ** 2) / (n - 2)) if n > 2 else 0.0
+        cov = np.linalg.pinv(A.T @ A) * s2
+        b_se = float(math.sqrt(max(cov[1, 1], 0.0)))
+        # "consistent with zero": within 2.5 standard errors, or smaller than the factor's own tolerance of
+        # the typical reading (an offset of < 5 % of |y| cannot be told from a factor 5 % off)
+        tol = max(2.5 * b_se, UNIT_TOLERANCE * float(np.median(np.abs(y))))
+        out.update(k=k, b_Nm=b, b_se_Nm=b_se, separable=True, b_consistent_with_zero=bool(abs(b) <= tol))
+    else:
+        sx = float(np.sum(ww * x))
+        k = float(np.sum(ww * y) / sx) if sx != 0 else None
+        out.update(k=k)
+    if out["k"] is not None:
+        fitted = out["k"] * x
+        size = float(np.sqrt(np.mean(fitted ** 2)))
+        out["spread"] = float(np.sqrt(np.mean((y - fitted) ** 2)) / size) if size > 0 else math.inf
+    return out
+
+
+#: A slope counts as a unit factor within this relative distance (either way).
+UNIT_TOLERANCE = 0.05
+#: One factor "fits every row" when the rows scatter about ``k x predicted`` by at most this fraction of
+#: its rms (a few % of noise passes; a model of another shape does not).
+UNIT_SPREAD = 0.15
+
+
+def unit_factor_hint(measured: np.ndarray, predicted: np.ndarray, sd: np.ndarray | float = 1.0,
+                     check: dict[str, Any] | None = None) -> dict[str, Any] | None:
+    """A unit slip, if one factor fits every row: ``measured = k predicted + b`` (:func:`scale_check`) with
+    ``k`` within 5 % of a unit factor (141.6 oz-in per N*m, ...; or its inverse), far from 1, ``b``
+    consistent with zero, and the rows within :data:`UNIT_SPREAD` of ``k x predicted``. Otherwise None: a large ``k`` that is no unit factor, or a line with an offset,
+    says that the model does not describe the data (:func:`model_mismatch`), not that a unit slipped.
+    """
+    check = check if check is not None else scale_check(measured, predicted, sd)
+    k = check["k"]
+    if k is None or not k > 0 or 1.0 / UNIT_FAR_FROM_ONE < k < UNIT_FAR_FROM_ONE:
         return None
-    ratio = float(np.median(measured[ok] / predicted[ok]))
-    if 1.0 / UNIT_FAR_FROM_ONE < ratio < UNIT_FAR_FROM_ONE:
+    if check["separable"] and not check["b_consistent_with_zero"]:
         return None
+    if not check.get("spread", math.inf) <= UNIT_SPREAD:
+        return None  # no one factor fits every row: the rows differ from the model by more than a scale
     best = None
     for name, f in UNIT_FACTORS.items():
         for factor, label, inverse in ((f, name, False), (1.0 / f, name, True)):
-            d = abs(math.log(ratio / factor))
-            if d < math.log(UNIT_NEAR) and (best is None or d < best[0]):
+            d = abs(math.log(k / factor))
+            if d < math.log1p(UNIT_TOLERANCE) and (best is None or d < best[0]):
                 best = (d, factor, label, inverse)
     if best is None:
-        return {"ratio": ratio, "factor": None, "message":
-                f"measured/predicted = {ratio:.3g}: the data and the model differ by a large factor; check the "
-                f"column's unit and the joint's inputs before reading any verdict"}
+        return None
     _, factor, label, inverse = best
     direction = ("the data may be in a smaller unit than the column name says" if not inverse else
                  "the data may be in a larger unit than the column name says")
-    return {"ratio": ratio, "factor": factor, "unit": label, "inverse": inverse,
-            "message": f"measured/predicted = {ratio:.4g}, close to {'1/' if inverse else ''}"
-                       f"{(1 / factor if inverse else factor):.4g} ({label}): {direction}. Check the column's unit "
-                       f"before reading any verdict"}
+    how = ("one factor fits every row (measured = k x predicted, with no offset: "
+           f"b = {check['b_Nm']:.3g} +/- {check['b_se_Nm']:.2g} N*m)" if check["separable"] else
+           "the predictions do not vary, so a factor cannot be told from an offset")
+    return {"ratio": k, "factor": factor, "unit": label, "inverse": inverse, "offset_Nm": check["b_Nm"],
+            "offset_se_Nm": check["b_se_Nm"],
+            "message": f"measured/predicted = {k:.4g}, within {100 * UNIT_TOLERANCE:g} % of {'1/' if inverse else ''}"
+                       f"{(1 / factor if inverse else factor):.4g} ({label}), and {how}: {direction}. Check the "
+                       f"column's unit before reading any verdict"}
+
+
+def model_mismatch(check: dict[str, Any]) -> dict[str, Any] | None:
+    """When measured and predicted differ by a large factor that is not a unit slip: say so, withhold nothing.
+
+    Returns None when the line's slope ``k`` (:func:`scale_check`) lies within a factor
+    :data:`UNIT_FAR_FROM_ONE` of 1; else ``{"factor", "offset_Nm", "message"}``.
+    """
+    k = check.get("k")
+    if k is None or (k > 0 and 1.0 / UNIT_FAR_FROM_ONE < k < UNIT_FAR_FROM_ONE):
+        return None
+    off = (f", offset {check['b_Nm']:.3g} +/- {check['b_se_Nm']:.2g} N*m" if check["separable"] else "")
+    return {"factor": k, "offset_Nm": check["b_Nm"],
+            "message": f"the model does not describe these data (factor {k:.3g} between measured and predicted"
+                       f"{off}): no unit factor fits every row, so this is not a unit slip; the verdicts below "
+                       f"stand, on a model that is far from these data"}
 
 
 def outlier_threshold(n: int, dof: float | None = None) -> float:

@@ -393,8 +393,19 @@ class Problem:
             return float(self.floor.pure.dof)
         return float(max(self.n - 1, 1))
 
+    def scale_check(self, pred: np.ndarray) -> dict[str, Any]:
+        """``measured = k predicted + b`` over the rows, weighted by their noise scale (:func:`noise.scale_check`)."""
+        return noise_mod.scale_check(self.y, np.asarray(pred, dtype=float), self.scale)
+
     def unit_hint(self, pred: np.ndarray) -> dict[str, Any] | None:
-        return noise_mod.unit_factor_hint(self.y, np.asarray(pred, dtype=float))
+        """A unit slip (one factor, no offset, within 5 % of a unit factor), or None."""
+        return noise_mod.unit_factor_hint(self.y, np.asarray(pred, dtype=float), check=self.scale_check(pred))
+
+    def mismatch(self, pred: np.ndarray) -> dict[str, Any] | None:
+        """A large factor between measured and predicted that is no unit slip (:func:`noise.model_mismatch`), or None."""
+        if self.unit_hint(pred):
+            return None
+        return noise_mod.model_mismatch(self.scale_check(pred))
 
     def summary(self) -> dict[str, Any]:
         """The preamble every report shares: data, error model, noise floor, duplicates."""

@@ -61,7 +61,7 @@ from ..effects import EffectSetting
 from ..errors import DataError
 from ..mechanics.dahl import dahl_path
 from ..model import evaluate
-from ..model.trace import along_path, split_dahl
+from ..model.trace import along_path, fixed_sign_torque, split_dahl
 from ..spec import present_keys
 from . import noise as noise_mod
 from .noise import NoiseFloor
@@ -525,15 +525,18 @@ class TraceProblem(Problem):
             cache.popitem(last=False)
         return out
 
-    def _steady(self, others: list[EffectSetting], inputs: dict | None) -> np.ndarray:
-        """The steady running torque of the model and the effects but dahl, per sample or one number [N*m].
+    def _steady(self, others: list[EffectSetting], inputs: dict | None) -> tuple[np.ndarray, np.ndarray | float]:
+        """The steady running torque of the model and the effects but dahl and the fixed-sign ones, and the
+        fixed-sign torques' sum (:func:`~bearingtrade.model.trace.fixed_sign_torque`), each per sample or one
+        number [N*m].
 
         Kept for the last few effect settings: a fit's Jacobian step in the rest slope leaves it as it is.
         """
         def make():
             ev = evaluate(self._sample_values(inputs), effects=others, conditions=self._sample_conditions(others),
                           contact_cache=self._contacts, **self.joint.model_options)
-            return np.asarray(ev.torque_Nm, dtype=float)
+            fixed = fixed_sign_torque(ev, others)
+            return np.asarray(ev.torque_Nm, dtype=float) - fixed, fixed
         return self._kept(self._steady_cache, STEADY_CACHE_SIZE, others, inputs, make)
 
     def predict(self, settings: Sequence[EffectSetting], inputs: dict | None = None) -> TracePrediction:
@@ -543,8 +546,9 @@ class TraceProblem(Problem):
             path, direction = self._path()
             sigma = None if dahl is None else float(dahl.params["rest_slope_Nm_per_rad"])
             # the model along the path: trace_torque's steps, with the path and the steady torque kept
-            torque, _ = along_path(self._steady(others, inputs), direction, sigma, path)
-            torque = np.broadcast_to(torque, direction.shape)
+            steady, fixed = self._steady(others, inputs)
+            torque, _ = along_path(steady, direction, sigma, path)
+            torque = np.broadcast_to(torque + fixed, direction.shape)
             lo, hi = self._samples
             means = self.bins.mean(torque, lo, hi)
             b0 = int(self.bins.bin[max(lo, self.bins.used_from)])

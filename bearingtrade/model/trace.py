@@ -8,8 +8,10 @@ motion, and its torque depends on the path:
   switched-on effect *except* ``dahl``, evaluated at that sample's conditions (``speed_deg_s``,
   ``angle_deg``, ``direction``, ``temperature_C`` ...): :func:`~bearingtrade.model.evaluate`, unchanged;
 * every torque effect is friction: it adds to the magnitude ``T_ss`` and so takes the direction's
-  sign with it (an effect that must not, a spring or a gravity torque, multiplies its value by the
-  ``direction`` condition itself, which the sign then cancels);
+  sign with it, **except** an effect declared ``fixed_sign=True`` (the built-in ``rig_offset``, a
+  plug-in's gravity unbalance or cable preload): its torque ``T_fix`` is added to the signed torque
+  as it is, ``T = direction x T_ss + T_fix`` (or the Dahl torque on ``T_ss`` plus ``T_fix``), and is
+  not part of ``T_ss``;
 * **with** the ``dahl`` effect switched on, the torque is the *stateful* Dahl model along the path,
   ``dT/dtheta = sigma (1 - sgn(dtheta) T / T_ss)`` (:func:`bearingtrade.mechanics.dahl.dahl_torque`,
   exact per step): after each reversal it starts from the torque the last stroke reached (about
@@ -55,8 +57,9 @@ class TraceEvaluation:
 
     ``torque_Nm``: signed torque [N*m]; ``steady_Nm``: the steady running torque ``T_ss >= 0``
     [N*m]; ``rest_slope_Nm_per_rad``: the Dahl rest slope used, or None (Coulomb loop);
-    ``steady``: the :class:`~bearingtrade.model.Evaluation` of ``T_ss`` (its components, contact
-    state); ``floored``: samples where ``T_ss`` was raised to the floor before the Dahl model.
+    ``steady``: the :class:`~bearingtrade.model.Evaluation` of ``T_ss`` and the fixed-sign torques
+    (its components, contact state); ``floored``: samples where ``T_ss`` was raised to the floor before
+    the Dahl model; ``fixed_Nm``: the fixed-sign torques' sum, added as it is [N*m] (0 without any).
     """
 
     torque_Nm: np.ndarray
@@ -64,6 +67,7 @@ class TraceEvaluation:
     rest_slope_Nm_per_rad: float | None
     steady: Evaluation
     floored: int = 0
+    fixed_Nm: np.ndarray | float = 0.0
 
     @property
     def form(self) -> str:
@@ -91,6 +95,27 @@ def split_dahl(effects: Iterable[EffectSetting]) -> tuple[list[EffectSetting], E
         else:
             others.append(s)
     return others, dahl
+
+
+def fixed_sign_torque(ev: Evaluation, effects: Iterable[EffectSetting]) -> np.ndarray | float:
+    """The sum of the fixed-sign torque effects' components of an evaluation [N*m] (0.0 without any).
+
+    Parameters
+    ----------
+    ev : Evaluation
+        The evaluation of the steady torque with every effect but ``dahl`` [N*m].
+    effects : iterable of EffectSetting
+        The switched-on effects [-].
+
+    Returns
+    -------
+    ndarray or float
+        ``sum T_fix`` [N*m]: added to the signed torque as it is, not to ``T_ss``.
+    """
+    names = [s.name for s in effects if s.effect.kind == "torque" and s.effect.fixed_sign]
+    if not names:
+        return 0.0
+    return np.asarray(sum(np.asarray(ev.components_Nm[n], dtype=float) for n in names), dtype=float)
 
 
 def trace_torque(inputs: Mapping[str, ArrayLike], *, path_deg: ArrayLike, direction: ArrayLike,
@@ -134,9 +159,10 @@ def trace_torque(inputs: Mapping[str, ArrayLike], *, path_deg: ArrayLike, direct
 
     Notes
     -----
-    With ``dahl``: ``T = dahl_torque(theta, T_ss, sigma)`` (exact step solution of Dahl's ODE with
+    With ``dahl``: ``T = dahl_torque(theta, T_ss, sigma) + T_fix`` (exact step solution of Dahl's ODE with
     ``T_ss`` constant over a step; :func:`bearingtrade.mechanics.dahl.dahl_torque`), ``T_ss`` floored at
-    ``1e-6`` of its mean. Without: ``T = direction * T_ss``.
+    ``1e-6`` of its mean. Without: ``T = direction * T_ss + T_fix``. ``T_fix`` is the sum of the
+    fixed-sign torque effects (:func:`fixed_sign_torque`; 0 without any).
 
     References
     ----------
@@ -151,12 +177,13 @@ def trace_torque(inputs: Mapping[str, ArrayLike], *, path_deg: ArrayLike, direct
     others, dahl = split_dahl(effects)
     ev = evaluate(inputs, effects=others, conditions=conditions, kinematics=kinematics, hertz=hertz,
                   contact_angle=contact_angle)
-    steady = np.broadcast_to(np.asarray(ev.torque_Nm, dtype=float), path_arr.shape)
+    fixed = fixed_sign_torque(ev, others)
+    steady = np.broadcast_to(np.asarray(ev.torque_Nm, dtype=float) - fixed, path_arr.shape)
     sigma = None if dahl is None else float(dahl.params["rest_slope_Nm_per_rad"])
     if sigma is not None and path is None:
         path = dahl_path(np.deg2rad(path_arr))
     torque, floored = along_path(steady, sign, sigma, path, initial_torque_Nm)
-    return TraceEvaluation(torque, steady, sigma, ev, floored)
+    return TraceEvaluation(torque + fixed, steady, sigma, ev, floored, fixed)
 
 
 def along_path(steady_Nm: ArrayLike, direction: ArrayLike, rest_slope_Nm_per_rad: float | None,
