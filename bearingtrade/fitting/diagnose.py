@@ -33,13 +33,15 @@ from ..spec import unit_of
 from . import noise as noise_mod
 from .compare import SETTLE_NOISE, row_table, structure
 from .fit import FitResult, cross_validated_rmse, cv_groups, fit, free_input_candidates
-from .model_form import model_form_candidates
+from .model_form import SOURCE as MODEL_FORM_SOURCE, model_form_candidates
 from .problem import Problem
 
 EVIDENCE_STRONG = 6.0
 EVIDENCE_VERY_STRONG = 10.0
 #: Leading candidates that get a cross-validated RMSE.
 CV_CANDIDATES = 3
+#: Pairs are fitted among this many leading single candidates (with parameters, not model forms).
+PAIR_CANDIDATES = 4
 EVIDENCE_TEXT = ("BIC (Schwarz); delta_bic = BIC - BIC of the best candidate; bic_vs_none < 0 means better than "
                  "adding nothing; a difference of 6 is strong evidence, 10 very strong")
 
@@ -302,7 +304,8 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
             continue
         results.append((eff, r))
     results.sort(key=lambda er: er[1].bic)
-    c_hat = _overdispersion(problem, null, results)
+    pairs = [] if problem.n < 4 else _pairs(problem, refit_existing, results)
+    c_hat = _overdispersion(problem, null, results, pairs)
     if configured is not None and c_hat > 1.0:  # on the same (quasi-likelihood) scale as the others
         configured.bic = configured.rss / c_hat + configured.k * math.log(problem.n)
     retune = _retune(problem, configured, null, refit_existing, c_hat)
@@ -335,9 +338,13 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
         best_eff, best = results[0]
         tied = any(r.bic - best.bic < EVIDENCE_STRONG for _, r in results[1:])
         if not tied and ((problem.floor.exists and best.fitness.passes is False) or s_best.any_significant):
-            follow = _second_effect(problem, refit_existing, best_eff, best, [e for e, _ in results[1:]], c_hat)
+            follow = _second_effect(problem, refit_existing, best_eff, best, [e for e, _ in results[1:]], c_hat,
+                                    pairs)
+    pair = _best_pair(problem, pairs, results, null) if not hint else None
+    if pair is not None and follow is None:
+        follow = pair["follow"]
     verdict = _verdict(problem, null, results, cands, s_null, s_best, hint, robust_info, cv_null, follow, c_hat,
-                       retune)
+                       retune, pair)
     final = verdict.pop("_final")
     # a large factor between the data and the model the verdict rests on that is no unit slip: said first,
     # and the verdict stands (a joint that is not the one modelled is not a unit alarm)
@@ -357,6 +364,8 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
         "baseline_rmse_Nm": float(np.sqrt(np.mean((baseline_pred - problem.y) ** 2))),
         "baseline_fitness": null.fitness.to_dict(), "baseline_bic": null.bic, "evidence_scale": c_hat,
         "existing_effects": [s.name for s in existing], "existing_refit": retune, "candidates": cands,
+        "pairs": [_pair_row(problem, a, b, r, null, results) for a, b, r in sorted(pairs, key=lambda t: t[2].bic)],
+        "best_pair": None if pair is None else {k: v for k, v in pair.items() if k not in ("follow", "fit", "first")},
         "skipped": skipped,
         "cross_validation": {"groups": groups_text, "n_groups": int(np.unique(groups).size),
                              "baseline_rmse_Nm": cv_null, "method": "leave-one-group-out, one linearised refit "
@@ -370,24 +379,82 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
     }
 
 
-def _overdispersion(problem: Problem, null: FitResult, results) -> float:
+def _overdispersion(problem: Problem, null: FitResult, results, pairs=()) -> float:
     """With a known sigma, scale the evidence by ``c = chi^2/dof`` of the best model when that exceeds 1.
 
     A stated sigma that is too small inflates every chi^2 difference by the same factor and would
     make random improvements look like strong evidence. Dividing chi^2 by the overdispersion
     ``c`` of the best-fitting model (a quasi-likelihood BIC, as QAIC does; Burnham & Anderson,
     *Model Selection and Multimodel Inference*, 2002, sec. 6.2) keeps the ranking honest; with an
-    honest sigma ``c`` is 1 and nothing changes. Returns ``c`` (1 without a known sigma).
+    honest sigma ``c`` is 1 and nothing changes. The best model is the best of every model scored,
+    single effects and pairs alike, and every score (adding nothing, singles, pairs) is divided by the
+    same ``c``: one evidence scale. Returns ``c`` (1 without a known sigma).
     """
-    if not problem.known_scale or not results:
+    scored = [r for _, r in results] + [r for _, _, r in pairs]
+    if not problem.known_scale or not scored:
         return 1.0
-    best = results[0][1]
+    best = min(scored, key=lambda r: r.bic)
     dof = problem.n - best.k
     c = max(1.0, best.rss / dof) if dof > 0 else 1.0
     if c > 1.0:
-        for r in [null] + [r for _, r in results]:
+        for r in [null] + scored:
             r.bic = r.rss / c + r.k * math.log(problem.n)
     return c
+
+
+def _pairs(problem: Problem, refit_existing, results) -> list[tuple[Effect, Effect, FitResult]]:
+    """Every pair of the leading :data:`PAIR_CANDIDATES` single candidates that have parameters, fitted together.
+
+    Scored exactly as the singles are (the same BIC, later divided by the same overdispersion), so a
+    pair and a single effect are ranked on one scale. Pairs the data cannot determine are left out.
+    """
+    lead = [e for e, r in results if r.k > 0 and e.source != MODEL_FORM_SOURCE][:PAIR_CANDIDATES]
+    out = []
+    for i, a in enumerate(lead):
+        for b in lead[i + 1:]:
+            try:
+                r = fit(problem, refit_existing + [a, b])
+            except FitError:
+                continue
+            if r.unidentifiable or problem.n <= r.k:
+                continue
+            out.append((a, b, r))
+    return out
+
+
+def _pair_row(problem: Problem, a: Effect, b: Effect, r: FitResult, null: FitResult, results) -> dict[str, Any]:
+    best = results[0][1].bic if results else null.bic
+    return {"effects": [a.name, b.name], "params": {n: r.params().get(n, {}) for n in (a.name, b.name)},
+            "stderr": {n: r.errors().get(n, {}) for n in (a.name, b.name)}, "rmse_Nm": r.rmse_Nm,
+            "bic_vs_none": r.bic - null.bic, "bic_vs_best_single": r.bic - best,
+            "fitness": r.fitness.to_dict(), "at_bound": list(r.at_bound)}
+
+
+def _best_pair(problem: Problem, pairs, results, null: FitResult) -> dict[str, Any] | None:
+    """The best pair, when it beats the best single effect by a clear margin (BIC better by :data:`EVIDENCE_STRONG`).
+
+    Returns its description, ``fit`` and ``follow`` (the form :func:`_second_effect` returns, so the
+    verdict treats it the same way), or None.
+    """
+    if not pairs or not results:
+        return None
+    a, b, r = min(pairs, key=lambda t: t[2].bic)
+    margin = results[0][1].bic - r.bic
+    if margin < EVIDENCE_STRONG or null.bic - r.bic < EVIDENCE_STRONG:
+        return None
+    # the pair's first member: the better single of the two (the verdict names it first)
+    singles = {e.name: rr for e, rr in results}
+    if singles[b.name].bic < singles[a.name].bic:
+        a, b = b, a
+    s = structure(problem, r.predicted, r.k)
+    rivals = [(x, y) for x, y, rr in pairs if (x, y) != (a, b) and (y, x) != (a, b) and rr.bic - r.bic < EVIDENCE_STRONG]
+    tied = [y.name if x.name == a.name else x.name for x, y in rivals if a.name in (x.name, y.name)]
+    follow = {"effect": b.name, "fit": r, "gain": singles[a.name].bic - r.bic,
+              "reaches": bool(r.fitness.passes is not False and not s.any_significant), "structure": s,
+              "params": r.params(), "tied": tied}
+    return {"effects": [a.name, b.name], "margin_over_best_single": margin, "best_single": results[0][0].name,
+            "bic_vs_none": r.bic - null.bic, "reaches_noise": bool(problem.floor.exists and r.fitness.passes),
+            "rivals": [[x.name, y.name] for x, y in rivals], "fit": r, "follow": follow, "first": a}
 
 
 def _retune(problem: Problem, configured: FitResult | None, null: FitResult, refit_existing, c_hat: float
@@ -434,10 +501,18 @@ def _retune_sentence(retune: dict, final: FitResult) -> str:
 
 
 def _second_effect(problem: Problem, refit_existing, best_eff: Effect, best: FitResult, others,
-                   c_hat: float = 1.0) -> dict | None:
-    """When the best candidate explains only part: does one more library effect on top of it reach the noise?"""
+                   c_hat: float = 1.0, scored=()) -> dict | None:
+    """When the best candidate explains only part: does one more library effect on top of it reach the noise?
+
+    ``scored``: pairs already fitted (and scaled) by :func:`_pairs`, reused rather than fitted again.
+    """
+    known = {frozenset((a.name, b.name)): r for a, b, r in scored}
     pairs = []
     for eff in others:
+        r = known.get(frozenset((best_eff.name, eff.name)))
+        if r is not None:
+            pairs.append((eff, r))
+            continue
         try:
             r = fit(problem, refit_existing + [best_eff, eff])
         except FitError:
@@ -460,7 +535,7 @@ def _second_effect(problem: Problem, refit_existing, best_eff: Effect, best: Fit
 
 def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, hint, robust_info,
              cv_null: float | None, follow: dict | None = None, c_hat: float = 1.0,
-             retune: dict | None = None) -> dict[str, Any]:
+             retune: dict | None = None, pair: dict | None = None) -> dict[str, Any]:
     floor = problem.floor
     few = problem.n < 3
     prefix = ""
@@ -516,6 +591,8 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
     best_eff, best = results[0]
     gain = null.bic - best.bic
     share = cands[0]["explained_share"]
+    if pair is not None:
+        return _pair_verdict(problem, null, best_eff, pair, out)
     if gain < EVIDENCE_STRONG:
         stext = _structure_text(s_null)
         lead = (f"No candidate in the library improves the fit enough: the best, {best_eff.name}, changes the BIC "
@@ -590,7 +667,8 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
                 + (f"{second:.1f}" if math.isfinite(second) else "- (the only candidate)")
                 + f", and explains {100 * share:.0f}% of the weighted residual (RMSE {null.rmse_Nm:.3g} -> "
                 f"{best.rmse_Nm:.3g} N*m).")
-    if (fit_fails or remaining) and follow and follow["reaches"] and follow["gain"] >= EVIDENCE_STRONG:
+    if (fit_fails or remaining) and follow and follow["reaches"] and follow["gain"] >= EVIDENCE_STRONG \
+            and floor.exists:
         r2 = follow["fit"]
         p2 = "; ".join(_param_text(v, r2.errors().get(e, {})) for e, v in follow["params"].items())
         return out("found", "moderate", f"found: {best_eff.name} + {follow['effect']}",
@@ -651,6 +729,8 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
         reasons_not_high.append("some rows are outliers of its fit")
     if floor.exists and best.fitness.passes and best.fitness.weak:
         reasons_not_high.append("its lack-of-fit test is weak")
+    if not floor.exists:
+        reasons_not_high.append("there is no noise floor, so whether it reaches the noise is unknown")
     conf = "moderate" if reasons_not_high else "high"
     if floor.exists:
         reach = (f" No misfit of its fit is detected ({best.fitness.text}; noise floor: {floor.source}), but "
@@ -665,10 +745,61 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
                  f"else is missing cannot be said; to settle it, {SETTLE_NOISE}.")
     cv = (f" It predicts held-out groups ({c0['cv_rmse_Nm']:.3g} vs {(cv_null if cv_null is not None else null.rmse_Nm):.3g} N*m "
           f"cross-validated without it)." if c0["predicts_held_out"] else "")
+    if not floor.exists:  # "found" needs a fit that reaches the noise; without a floor: the best, and by how much
+        return out("best", conf, f"best: {best_eff.name} (noise level unknown)",
+                   f"The best candidate is {best_eff.name} ({params}). {best_eff.physics} " + evidence + reach + cv
+                   + " Not high confidence: " + "; ".join(reasons_not_high) + ".", effect=best_eff.name, final=best)
     return out("found", conf, f"found: {best_eff.name}",
                f"Most likely missing: {best_eff.name} ({params}). {best_eff.physics} " + evidence + reach + cv
                + (" Not high confidence: " + "; ".join(reasons_not_high) + "." if reasons_not_high else ""),
                effect=best_eff.name, final=best)
+
+
+def _pair_verdict(problem: Problem, null: FitResult, best_eff: Effect, pair: dict, out) -> dict[str, Any]:
+    """The verdict when a pair of library effects beats every single one by a clear BIC margin."""
+    floor = problem.floor
+    r2 = pair["fit"]
+    a, b = pair["effects"]
+    follow = pair["follow"]
+    s2 = follow["structure"]
+    p2 = "; ".join(_param_text(v, r2.errors().get(e, {})) for e, v in follow["params"].items() if e in (a, b))
+    share = 1.0 - r2.rss / null.rss if null.rss > 0 else 0.0
+    lead = (f"Together, {a} and {b} ({p2}) describe these data better than any single effect: the BIC is better by "
+            f"{pair['margin_over_best_single']:.1f} than with the best single one ({best_eff.name}) and by "
+            f"{-pair['bic_vs_none']:.1f} than adding nothing; they explain {100 * share:.0f}% of the weighted "
+            f"residual (RMSE {null.rmse_Nm:.3g} -> {r2.rmse_Nm:.3g} N*m).")
+    rivals = pair["rivals"]
+    tie = (f" Other pairs fit about as well (delta BIC < {EVIDENCE_STRONG:g}): "
+           f"{'; '.join(' + '.join(x) for x in rivals)}; a measurement that varies what they depend on would "
+           f"separate them." if rivals else "")
+    fix = f" Fit both (fit --with {a} --with {b}), then diagnose again."
+    extra = {"effect": a, "final": r2, "also": [b], "also_bic_gain": follow["gain"], "pair": [a, b],
+             "pair_margin": pair["margin_over_best_single"]}
+    if rivals:
+        extra["confounded_pairs"] = rivals
+    if not floor.exists:
+        conf = "moderate" if (pair["margin_over_best_single"] >= EVIDENCE_VERY_STRONG and not rivals) else "low"
+        left = f" Afterwards {_structure_text(s2)}." if s2.any_significant else (
+            " They leave no significant residual structure.")
+        return out("best", conf, f"best: {a} + {b} (noise level unknown)",
+                   lead + left + f" The noise level of these data is unknown, so whether this pair reaches it (and "
+                   f"nothing else is missing) cannot be said; to settle it, {SETTLE_NOISE}." + tie + fix, **extra)
+    if follow["reaches"]:
+        f = r2.fitness
+        reach = (f" Their fit shows no misfit ({f.text}), but the test is weak: {f.weakness}." if f.weak else
+                 f" Their fit reaches the noise ({f.text}; noise floor: {floor.source}) and leaves no significant "
+                 f"residual structure.")
+        return out("found", "low" if rivals else "moderate", f"found: {a} + {b}",
+                   f"Two library effects are missing. " + lead + reach + tie + fix, **extra)
+    why = (f"their fit leaves {r2.fitness.ratio_to_noise:.2g} times the noise ({r2.fitness.text})"
+           if r2.fitness.passes is False else _structure_text(s2))
+    cols = _structure_columns(s2)
+    plug = (f"write a plug-in effect that depends on {', '.join(repr(c) for c in cols)}" if cols else
+            "write a plug-in effect for the rest")
+    return out("explains_part", "low", f"{a} + {b} explain part; the rest is unexplained",
+               lead + f" But not all of it: {why}. The rest most likely lies outside the library: to model it, "
+               f"{plug}." + tie, explained_share=share, remaining_columns=cols,
+               **{k: v for k, v in extra.items()})
 
 
 def _baseline_clause(problem: Problem, null: FitResult, s_null, rms: str) -> str:
