@@ -133,7 +133,7 @@ def test_the_constant_plus_load_pair_is_found():
         v = r["verdict"]
         assert named_pair(v), v["message"]
         found += v["kind"] == "found"
-        pair_fit = [p for p in r["pairs"] if set(p["effects"]) == {"seal_drag", "load_friction"}][0]
+        pair_fit = r["pairs"][0]  # the best model of all: the one-effect model's dispersion is not used
         assert r["evidence_scale"] == pytest.approx(max(1.0, pair_fit["fitness"]["statistic"] / (12 - 2)), rel=1e-6)
     assert found >= 5, found
 
