@@ -254,7 +254,9 @@ def test_fft_periodogram_matches_scipy_lombscargle():
     from scipy.special import ndtri
     from scipy.stats import rankdata
     scores = ndtri((rankdata(r) - 0.375) / (150 + 0.25))
-    f = np.linspace(1 / 300, 1 / got["shortest_period_searched"], 20000)
+    x = (phi - phi[0]) / (phi[-1] - phi[0])  # the quadratic trend in the angle is removed first
+    scores = scores - np.polyval(np.polyfit(x, scores, 2), x)
+    f = np.linspace(1.8 / (phi[-1] - phi[0]), 1 / got["shortest_period_searched"], 20000)
     ref = lombscargle(phi, scores - scores.mean(), 2 * np.pi * f, floating_mean=True, normalize=True)
     assert got["statistic"] == pytest.approx(ref.max(), rel=5e-3)
     assert got["period"] == pytest.approx(1 / f[np.argmax(ref)], rel=5e-3)

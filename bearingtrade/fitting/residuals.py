@@ -87,6 +87,11 @@ SERIAL_MIN_DOF = 8
 #: Periodogram: fewest distinct angles and fewest degrees of freedom of the null model.
 PERIODOGRAM_MIN_ANGLES = 6
 PERIODOGRAM_MIN_DOF = 6
+#: Fewest cycles of a period inside the angle span for it to be claimed ("about two": a ripple twice per
+#: turn sampled from 5 to 360 deg has 1.97; the search starts there).
+PERIODOGRAM_MIN_CYCLES = 1.8
+#: Degree of the smooth trend in the angle removed (with the sweep offsets) before the periodogram.
+PERIODOGRAM_TREND_DEGREE = 2
 #: Periodogram frequency grid: samples per peak width 1/span (5, the default of the frequency
 #: heuristic of VanderPlas 2018), and the most angle bins used to evaluate it with FFTs.
 OVERSAMPLING = 5
@@ -626,12 +631,22 @@ def periodogram_test(angle: ArrayLike, resid: ArrayLike, groups: ArrayLike | Non
         return "the residual is constant within every sweep"
     t = a - ua[0]
     span = float(ua[-1] - ua[0])
+    # a smooth dependence (a bump, a parabola) is not a period: remove a low-order trend in the angle first
+    s, trend_p = _remove_trend(s, t / span if span > 0 else t, g, n_sweeps)
+    r = _remove_trend(r, t / span if span > 0 else t, g, n_sweeps)[0]
+    yy = float(np.mean(s**2)) - float(np.mean(s)) ** 2
+    if yy <= 1e-24:
+        return (f"smooth dependence on the angle; no period resolvable (a degree-{PERIODOGRAM_TREND_DEGREE} trend "
+                f"explains the whole residual)")
     bins = int(min(MAX_ANGLE_BINS, 1 << int(math.ceil(math.log2(max(8 * ua.size, 64))))))
     width = span / (bins - 1)
     j = np.rint(t / width).astype(np.int64)
     f_nyq = 1.0 / (2.0 * float(np.median(np.diff(ua))))
     f_hi = min(f_nyq, 1.0 / (8.0 * width))
-    f_lo = 1.0 / span
+    f_lo = PERIODOGRAM_MIN_CYCLES / span
+    if f_lo > f_hi:
+        return (f"smooth dependence on the angle; no period resolvable (the span of {span:.3g} holds no "
+                f"{PERIODOGRAM_MIN_CYCLES:g} cycles of any period above the sample spacing)")
     from scipy import fft
     n_fft = fft.next_fast_len(int(oversampling * bins), real=True)
     df = 1.0 / (n_fft * width)
@@ -674,8 +689,35 @@ def periodogram_test(angle: ArrayLike, resid: ArrayLike, groups: ArrayLike | Non
             "period_deg": period * 360.0 / turn if turn else None,
             "cycles_per_turn": turn / period if turn else None,
             "amplitude": amplitude, "amplitude_noise_sd": amplitude / noise if noise > 0 else None,
-            "shortest_period_searched": 1.0 / f_hi, "longest_period_searched": span,
-            "frequencies": int(k.size), "angle_bins": bins}
+            "shortest_period_searched": 1.0 / f_hi, "longest_period_searched": 1.0 / f_lo,
+            "span": span, "cycles_in_span": span / period, "trend_removed_degree": PERIODOGRAM_TREND_DEGREE,
+            "trend_p_value": trend_p, "frequencies": int(k.size), "angle_bins": bins}
+
+
+def _remove_trend(values: np.ndarray, x: np.ndarray, g: np.ndarray, n_sweeps: int) -> tuple[np.ndarray, float]:
+    """``values`` less their sweep offsets and a polynomial of degree :data:`PERIODOGRAM_TREND_DEGREE` in ``x``
+    (least squares), plus the trend's F-test p-value (1 when it cannot be tested) [-]."""
+    from scipy import stats
+    v = np.asarray(values, dtype=float)
+    n = v.size
+    counts = np.maximum(np.bincount(g, minlength=n_sweeps), 1)
+
+    def centred(col):  # within-sweep centring: the same as fitting one offset per sweep (Frisch-Waugh)
+        return col - (np.bincount(g, weights=col, minlength=n_sweeps) / counts)[g]
+    v0 = centred(v)
+    powers = np.column_stack([centred(x ** d) for d in range(1, PERIODOGRAM_TREND_DEGREE + 1)])
+    coef, *_ = np.linalg.lstsq(powers, v0, rcond=None)
+    out = v0 - powers @ coef
+    rss0, rss1 = float(np.sum(v0 ** 2)), float(np.sum(out ** 2))
+    dof = n - n_sweeps - PERIODOGRAM_TREND_DEGREE
+    p = 1.0
+    if dof > 0 and rss1 > 1e-24 * max(rss0, 1e-300) and rss0 > rss1:
+        f = ((rss0 - rss1) / PERIODOGRAM_TREND_DEGREE) / (rss1 / dof)
+        p = float(stats.f.sf(f, PERIODOGRAM_TREND_DEGREE, dof))
+    elif dof > 0 and rss0 > 0:
+        p = 0.0
+    # the mean of the sweep offsets is put back (the periodogram floats its own mean)
+    return out + float(np.mean(v)), p
 
 
 def baluev_fap(z: float, n: int, f_max: float, t_variance: float) -> float:
@@ -1017,11 +1059,16 @@ def _sentence(f: dict[str, Any], alone: set[str]) -> str:
             turns = f", {near:d} times per turn" if whole else f", {cpt:.2f} times per turn"
         amp = f["amplitude_noise_sd"]
         amp_text = f"amplitude {amp:.2g} noise sd, " if amp is not None else ""
+        searched = (f"; periods with >= {PERIODOGRAM_MIN_CYCLES:g} cycles in the span, after a "
+                    f"degree-{f.get('trend_removed_degree', PERIODOGRAM_TREND_DEGREE)} trend is removed")
         if sig:
             return (f"the residual repeats every {per} of {cols[0]}{turns} "
-                    f"({amp_text}false-alarm p = {p}{adj})")
+                    f"({amp_text}{f.get('cycles_in_span', 0):.3g} cycles in the span, false-alarm p = {p}{adj})")
+        if f.get("trend_p_value") is not None and f["trend_p_value"] < 0.01:
+            return (f"smooth dependence on {cols[0]}; no period resolvable (strongest period {per}, false-alarm "
+                    f"p = {p}{searched})")
         return (f"no periodicity along {cols[0]} is evident (strongest period {per}{turns}, "
-                f"false-alarm p = {p})")
+                f"false-alarm p = {p}{searched})")
     a, b = cols
     stat = f"interaction F = {_fmt(f['statistic'])} on (1, {f['dof']}) dof, p = {p}{adj}"
     if not sig:
