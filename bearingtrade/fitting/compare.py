@@ -61,6 +61,35 @@ def structure(problem: Problem, pred: np.ndarray, k: int = 0):
     return report
 
 
+def structure_clause(struct, what: str = "residual") -> str:
+    """What the structure tests found not, in words that name the columns tested and those skipped.
+
+    ``"no residual structure is significant (7 tests on axial_preload_N, speed_deg_s; not tested:
+    temperature_C: constant)"``; with no test run: ``"no structure test was possible (...)"``, never
+    "no structure".
+    """
+    tested: list[str] = []
+    for f in struct.findings:
+        for c in f["columns"]:
+            if c not in tested:
+                tested.append(c)
+    skipped = []
+    for sk in struct.skipped:
+        cols = [c for c in sk.get("columns", []) if c not in tested] or (["the residual"] if sk.get("test") == "all"
+                                                                          and not sk.get("columns") else [])
+        for c in cols:
+            item = f"{c}: {sk['reason']}"
+            if item not in skipped and not any(x.startswith(f"{c}:") for x in skipped):
+                skipped.append(item)
+    not_tested = f"not tested: {'; '.join(skipped[:4])}" + (f" and {len(skipped) - 4} more" if len(skipped) > 4
+                                                                else "") if skipped else ""
+    if not struct.findings:
+        return "no structure test was possible" + (f" ({not_tested})" if not_tested else "")
+    head = (f"no {what} structure is significant ({len(struct.findings)} tests on {', '.join(tested)}, "
+            f"family-wise alpha {struct.family_alpha:g}")
+    return head + (f"; {not_tested})" if not_tested else ")")
+
+
 def row_table(problem: Problem, pred: np.ndarray, k: int = 0, outlier_index=()) -> dict[str, np.ndarray]:
     """Per-row numbers for CSV and plots: error = predicted - measured."""
     err = pred - problem.y
@@ -105,15 +134,21 @@ def agreement(problem: Problem, fitness, struct, outliers, unit_hint, rms_pct, r
     if not parts and fitness.passes is None:
         return {"kind": "untested", "message": f"The noise floor ({problem.floor.text}) allows no goodness-of-fit "
                                                f"test here: {fitness.text}. The model leaves {misfit}."}
+    clause = structure_clause(struct)
+    if not parts and not struct.findings:
+        return {"kind": "not_detected",
+                "message": f"No misfit is detected ({problem.floor.source}: {fitness.text}, at alpha = "
+                           f"{LACK_OF_FIT_ALPHA:g}), but {clause}, so it cannot be said that the model agrees "
+                           f"within the noise: it leaves {misfit}."}
     if not parts and fitness.weak:
         return {"kind": "not_detected",
                 "message": f"No misfit is detected ({problem.floor.source}: {fitness.text}, at alpha = "
-                           f"{LACK_OF_FIT_ALPHA:g}; no residual structure is significant), but {fitness.weakness}. "
+                           f"{LACK_OF_FIT_ALPHA:g}; {clause}), but {fitness.weakness}. "
                            f"So it cannot be said that the model agrees within the noise: it leaves {misfit}."}
     if not parts:
         return {"kind": "within_noise",
                 "message": f"The model agrees with these data within their noise ({problem.floor.source}: "
-                           f"{fitness.text}, at alpha = {LACK_OF_FIT_ALPHA:g}); no residual structure is significant."}
+                           f"{fitness.text}, at alpha = {LACK_OF_FIT_ALPHA:g}); {clause}."}
     return {"kind": "disagrees", "message": "The model does not agree with these data within their noise: "
                                             + "; ".join(parts) + "."}
 

@@ -31,7 +31,7 @@ from ..errors import FitError
 from ..model import evaluate
 from ..spec import unit_of
 from . import noise as noise_mod
-from .compare import SETTLE_NOISE, row_table, structure
+from .compare import SETTLE_NOISE, row_table, structure, structure_clause
 from .fit import FitResult, cross_validated_rmse, cv_groups, fit, free_input_candidates
 from .model_form import SOURCE as MODEL_FORM_SOURCE, model_form_candidates
 from .problem import Problem
@@ -245,6 +245,10 @@ def _robust_inliers(problem: Problem, usable: list[Effect], refit_existing, exis
         if best is None or cost < best[0]:
             best = (cost, idx, info)
     return best[1], best[2]
+
+
+def _cap(text: str) -> str:
+    return text[:1].upper() + text[1:]
 
 
 def _structure_text(struct) -> str:
@@ -571,12 +575,12 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
         f = null.fitness
         if floor.exists and f.passes:
             conf = "high" if f.agrees else "moderate"
-            reach = (f"With them refitted the model reaches the noise ({f.text}) and no residual structure is "
-                     f"significant." if f.agrees else
+            reach = (f"With them refitted the model reaches the noise ({f.text}) and "
+                     f"{structure_clause(s_null)}." if f.agrees else
                      f"With them refitted no misfit is detected ({f.text}), but {f.weakness}.")
         else:
             conf = "low"
-            reach = (f"With them refitted no residual structure is significant; the noise level is unknown, so "
+            reach = (f"With them refitted {structure_clause(s_null)}; the noise level is unknown, so "
                      f"whether they reach it cannot be said (to settle it, {SETTLE_NOISE}).")
         return out("refit_existing", conf, f"refit {names}: its configured values are off",
                    lead + reach + f" Write the new values with `fit --with {names.replace(', ', ' --with ')}`, then "
@@ -617,21 +621,23 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
                                    f"Apart from outlier rows the model's misfit is at the noise ({null.fitness.text})."))
             if null.fitness.weak:
                 return out("not_detected", "none", "no misfit detected, but the test is weak",
-                           lead + f"No misfit is detected ({null.fitness.text}; noise floor: {floor.text}) and no "
-                           f"residual structure is significant ({len(s_null.findings)} tests, family-wise alpha "
-                           f"{s_null.family_alpha:g}), but {null.fitness.weakness}. So it cannot be said that the "
+                           lead + f"No misfit is detected ({null.fitness.text}; noise floor: {floor.text}) and "
+                           f"{structure_clause(s_null)}, but {null.fitness.weakness}. So it cannot be said that the "
                            f"model agrees within the noise: it leaves an unexplained {rms}.")
+            if not s_null.findings:
+                return out("not_detected", "none", "no misfit detected; structure untested",
+                           lead + f"The model's misfit is at the noise ({null.fitness.text}; noise floor: "
+                           f"{floor.text}), but {structure_clause(s_null)}, so it cannot be said that the model "
+                           f"agrees within the noise.")
             return out("within_noise", "none", "agrees within noise",
                        lead + f"The model's misfit is at the noise ({null.fitness.text}; noise floor: {floor.text}) "
-                       f"and no residual structure is significant "
-                       f"({len(s_null.findings)} tests, family-wise alpha {s_null.family_alpha:g}). The model agrees "
-                       f"with these data within their noise.")
+                       f"and {structure_clause(s_null)}. The model agrees with these data within their noise.")
         if floor.exists:
             return out("untested", "none", "no missing effect evident; fit untested",
-                       lead + f"No residual structure is significant, but the noise floor allows no goodness-of-fit "
+                       lead + f"{_cap(structure_clause(s_null))}, but the noise floor allows no goodness-of-fit "
                        f"test here ({null.fitness.text}). The model leaves {rms}.")
         return out("noise_unknown", "none", "noise unknown: no missing effect evident",
-                   lead + f"No residual structure is significant either. But the noise level of these data is "
+                   lead + f"{_cap(structure_clause(s_null))}. But the noise level of these data is "
                    f"unknown, so whether the model agrees within it cannot be said: it leaves an unexplained {rms}. "
                    f"To settle it, {SETTLE_NOISE}."
                    + (f" Only {problem.n} measurement(s): very weak evidence either way." if few else ""))
@@ -734,14 +740,14 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
     conf = "moderate" if reasons_not_high else "high"
     if floor.exists:
         reach = (f" No misfit of its fit is detected ({best.fitness.text}; noise floor: {floor.source}), but "
-                 f"{best.fitness.weakness}; it leaves no significant residual structure." if best.fitness.passes
+                 f"{best.fitness.weakness}; for its residual, {structure_clause(s_best)}." if best.fitness.passes
                  and best.fitness.weak else
-                 f" Its fit reaches the noise ({best.fitness.text}; noise floor: {floor.source}) and leaves no "
-                 f"significant residual structure." if best.fitness.passes else
-                 f" Its fit leaves no significant residual structure; the noise floor allows no goodness-of-fit test "
+                 f" Its fit reaches the noise ({best.fitness.text}; noise floor: {floor.source}); for its residual, "
+                 f"{structure_clause(s_best)}." if best.fitness.passes else
+                 f" For its residual, {structure_clause(s_best)}; the noise floor allows no goodness-of-fit test "
                  f"({best.fitness.text}).")
     else:
-        reach = (" It leaves no significant residual structure, but the noise level is unknown, so whether anything "
+        reach = (f" For its residual, {structure_clause(s_best)}; but the noise level is unknown, so whether anything "
                  f"else is missing cannot be said; to settle it, {SETTLE_NOISE}.")
     cv = (f" It predicts held-out groups ({c0['cv_rmse_Nm']:.3g} vs {(cv_null if cv_null is not None else null.rmse_Nm):.3g} N*m "
           f"cross-validated without it)." if c0["predicts_held_out"] else "")
@@ -779,16 +785,16 @@ def _pair_verdict(problem: Problem, null: FitResult, best_eff: Effect, pair: dic
         extra["confounded_pairs"] = rivals
     if not floor.exists:
         conf = "moderate" if (pair["margin_over_best_single"] >= EVIDENCE_VERY_STRONG and not rivals) else "low"
-        left = f" Afterwards {_structure_text(s2)}." if s2.any_significant else (
-            " They leave no significant residual structure.")
+        left = (f" Afterwards {_structure_text(s2)}." if s2.any_significant else
+                f" For their residual, {structure_clause(s2)}.")
         return out("best", conf, f"best: {a} + {b} (noise level unknown)",
                    lead + left + f" The noise level of these data is unknown, so whether this pair reaches it (and "
                    f"nothing else is missing) cannot be said; to settle it, {SETTLE_NOISE}." + tie + fix, **extra)
     if follow["reaches"]:
         f = r2.fitness
         reach = (f" Their fit shows no misfit ({f.text}), but the test is weak: {f.weakness}." if f.weak else
-                 f" Their fit reaches the noise ({f.text}; noise floor: {floor.source}) and leaves no significant "
-                 f"residual structure.")
+                 f" Their fit reaches the noise ({f.text}; noise floor: {floor.source}); for their residual, "
+                 f"{structure_clause(s2)}.")
         return out("found", "low" if rivals else "moderate", f"found: {a} + {b}",
                    f"Two library effects are missing. " + lead + reach + tie + fix, **extra)
     why = (f"their fit leaves {r2.fitness.ratio_to_noise:.2g} times the noise ({r2.fitness.text})"
