@@ -94,7 +94,7 @@ def loop(config: ConfigReq, data: TraceArg, json_out: JsonOpt = False, png: PngO
              f"{sig(k['angle_range_deg'][1])} deg")
     say(con, f"model: {r['model']['text']}")
     ms, mm = r["measured"], r["model_loop"]
-    show(con, "The loop (medians over the strokes and cycles)",
+    show(con, "The loop (width and energy: means over the complete cycles; steady torques: medians)",
          [Column("quantity", numeric=False, key=True), Column("measured"), Column("model"), Column("unit", numeric=False)],
          [["steady torque, angle increasing", _opt(ms["steady_positive_Nm"]), _opt(mm["steady_positive_Nm"]), "N*m"],
           ["steady torque, angle decreasing", _opt(ms["steady_negative_Nm"]), _opt(mm["steady_negative_Nm"]), "N*m"],
@@ -120,7 +120,10 @@ def loop(config: ConfigReq, data: TraceArg, json_out: JsonOpt = False, png: PngO
     fit = r["dahl_fit"]
     if fit:
         p, e = fit["params"], fit["stderr"]
-        rows = [[name, sig(p[key], 5), _opt(e.get(key)), unit] for name, key, unit in
+        res = fit.get("rest_slope_resolution") or {}
+        rows = [[name, (f">= {sig(res['lower_bound_Nm_per_rad'], 3)} (not resolved)"
+                        if key == "rest_slope_Nm_per_rad" and res.get("resolved") is False else sig(p[key], 5)),
+                 _opt(e.get(key)), unit] for name, key, unit in
                 (("rest slope sigma", "rest_slope_Nm_per_rad", "N*m/rad"),
                  ("running torque T_ss", "steady_torque_Nm", "N*m"), ("bias torque", "offset_Nm", "N*m")) if key in p]
         rows.append(["rms residual", sig(fit["rmse_Nm"]), "-", "N*m"])

@@ -87,26 +87,25 @@ def plot_loop(report: dict[str, Any], path: str | Path, kin, measured_Nm: np.nda
                        for c in cyc]) * 1e3
         e = np.array([c["energy_J"] if c["energy_J"] is not None else np.nan for c in cyc]) * 1e3
         em = np.array([c["model_energy_J"] if c["model_energy_J"] is not None else np.nan for c in cyc]) * 1e3
-        ax4.plot(amp, w, "o", color="C0", ms=5, label="loop width, measured")
-        ax4.plot(amp, wm, "x", color="C3", ms=7, label="loop width, model")
+        # one axis, one quantity: measured - model in % of the model, for the width and the energy (the sign of
+        # the report's percentages); two y-axes over the same markers would let either scale hide the other
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dw = 100 * (w - wm) / np.abs(wm)
+            de = 100 * (e - em) / np.abs(em)
+        ax4.axhline(0.0, color="0.5", lw=0.8)
+        ax4.plot(amp, dw, "o", color="C0", ms=5, label="loop width")
+        ax4.plot(amp, de, "s", color="C2", ms=6, mfc="none", label="energy per cycle")
         ax4.set_xlabel("cycle amplitude [deg]")
-        ax4.set_ylabel("loop width [mN*m]")
-        ax5 = ax4.twinx()
-        ax5.plot(amp, e, "s", color="C2", ms=5, mfc="none", label="energy per cycle, measured")
-        ax5.plot(amp, em, "+", color="C1", ms=9, label="energy per cycle, model")
-        ax5.set_ylabel("energy per cycle [mJ] (open squares, plus signs)")
-        if np.nanmax(e) / max(np.nanmin(np.abs(e)), 1e-300) > 20 and np.all(e[np.isfinite(e)] > 0):
-            ax5.set_yscale("log")
+        ax4.set_ylabel("measured - model [% of model]")
         if np.nanmax(amp) / max(np.nanmin(amp), 1e-300) > 5:
             ax4.set_xscale("log")
         else:
             ax4.ticklabel_format(axis="x", useOffset=False)
             if np.ptp(amp) < 1e-3 * np.nanmax(amp):  # one amplitude: centre it
                 ax4.set_xlim(np.nanmean(amp) * 0.9, np.nanmean(amp) * 1.1)
-        h1, l1 = ax4.get_legend_handles_labels()
-        h2, l2 = ax5.get_legend_handles_labels()
-        ax4.legend(h1 + h2, l1 + l2, fontsize=7, loc="lower right")
-        ax4.set_title("Per cycle: loop width (left) and energy (right)")
+        ax4.ticklabel_format(axis="y", useOffset=False)
+        ax4.legend(fontsize=7, loc="best")
+        ax4.set_title("Per cycle: measured - model, loop width and energy")
     else:
         ax4.axis("off")
         ax4.text(0.5, 0.5, "no complete cycle:\nno loop width or energy per cycle", ha="center", va="center",
@@ -119,11 +118,12 @@ def plot_loop(report: dict[str, Any], path: str | Path, kin, measured_Nm: np.nda
         tail = (f"; {a['width_differs']} widths, {a.get('level_differs', 0)} running levels and "
                 f"{a['energy_differs']} energies differ beyond {a['threshold_z']:.2f} noise sd"
                 if "threshold_z" in a else "")
-        fig.text(0.01, 0.005, f"means over {a['cycles']} cycles: loop width measured {a['measured_width_Nm']:.4g} N*m, "
-                              f"model {a['model_width_Nm']:.4g} N*m; energy per cycle measured "
-                              f"{a['measured_energy_J']:.4g} J, model {a['model_energy_J']:.4g} J{tail}", fontsize=8,
-                 color="0.3")
-    fig.tight_layout(rect=(0, 0.03, 1, 0.97))
+        import textwrap
+        foot = (f"means over {a['cycles']} cycles: loop width measured {a['measured_width_Nm']:.4g} N*m, "
+                f"model {a['model_width_Nm']:.4g} N*m; energy per cycle measured "
+                f"{a['measured_energy_J']:.4g} J, model {a['model_energy_J']:.4g} J{tail}")
+        fig.text(0.01, 0.005, "\n".join(textwrap.wrap(foot, 150)), fontsize=8, color="0.3", va="bottom")
+    fig.tight_layout(rect=(0, 0.05, 1, 0.97))
     try:
         return save_figure(fig, path)
     finally:

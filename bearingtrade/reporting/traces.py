@@ -199,8 +199,12 @@ def agreement(ms: LoopStats, md: LoopStats, resolution_deg: float = 0.0) -> dict
     out = {"cycles": n, "measured_width_Nm": float(np.mean(w[ok])), "model_width_Nm": float(np.mean(wm[ok])),
            "measured_energy_J": float(np.mean(e[ok])), "model_energy_J": float(np.mean(em[ok]))}
     with np.errstate(divide="ignore", invalid="ignore"):
-        rel_w = float(np.mean((w - wm)[ok] / np.abs(wm[ok]))) if np.all(wm[ok] != 0) else None
-        rel_e = float(np.mean((e - em)[ok] / np.abs(em[ok]))) if np.all(em[ok] != 0) else None
+        # one statistic per quantity, one sign: the mean over the cycles, and (measured - model) / |model| of
+        # those means, so the percentage has the sign of the figures beside it
+        rel_w = (out["measured_width_Nm"] - out["model_width_Nm"]) / abs(out["model_width_Nm"]) \
+            if out["model_width_Nm"] != 0 else None
+        rel_e = (out["measured_energy_J"] - out["model_energy_J"]) / abs(out["model_energy_J"]) \
+            if out["model_energy_J"] != 0 else None
         amp = np.asarray(c["amplitude_deg"], dtype=float)
         fl_w = RESOLUTION_REL * np.abs(wm)
         fl_l = 0.5 * fl_w
@@ -210,7 +214,7 @@ def agreement(ms: LoopStats, md: LoopStats, resolution_deg: float = 0.0) -> dict
                energy_difference_pct=None if rel_e is None else 100 * rel_e)
     figures = (f"loop width measured {out['measured_width_Nm']:.4g} N*m vs model {out['model_width_Nm']:.4g} N*m"
                + f"; energy per cycle {out['measured_energy_J']:.4g} J vs {out['model_energy_J']:.4g} J (means over "
-               f"all {n} cycles, partial loops too" + (f"; mean relative differences, width {100 * rel_w:+.1f} % and "
+               f"all {n} cycles, partial loops too" + (f"; measured - model: width {100 * rel_w:+.1f} % and "
                                                       f"energy {100 * rel_e:+.1f} %"
                                                       if rel_w is not None and rel_e is not None else "") + ")")
     # the width is a difference of steady medians: tested where both strokes settled (a partial loop's width
@@ -318,9 +322,11 @@ def loop_report(joint, trace, *, steady_fraction: float = 0.5, relative_bin: flo
     if fit and kin.reversals.size:
         f = fit_dahl(kin, y)
         dahl = {"params": f.params, "stderr": f.stderr, "rmse_Nm": f.rmse_Nm, "success": f.success,
-                "samples": int(f.used.sum()),
+                "samples": int(f.used.sum()), "rest_slope_resolution": f.resolution, "weighting": f.weighting,
                 "method": "stateful Dahl along the trace with a free constant running torque and offset "
-                          "(least squares on the samples after the first reversal)"}
+                          "(least squares on the samples after the first reversal; " + f.weighting + ")"}
+        if f.resolution and not f.resolution["resolved"]:
+            warnings.append(f"rest slope {f.resolution['text']}")
         if not f.success:
             warnings.append(f"the free Dahl fit did not converge: {f.message}")
     elif fit:
@@ -337,10 +343,12 @@ def loop_report(joint, trace, *, steady_fraction: float = 0.5, relative_bin: flo
                                                                         float(kin.angle_deg.max())]},
         "steady_fraction": steady_fraction, "model": _model_text(joint, model),
         "measured": {"steady_positive_Nm": ms.steady_positive_Nm, "steady_negative_Nm": ms.steady_negative_Nm,
-                     "loop_width_Nm": _median(ms.cycles["loop_width_Nm"]), "energy_J": _median(ms.cycles["energy_J"]),
+                     "loop_width_Nm": agree.get("measured_width_Nm"), "energy_J": agree.get("measured_energy_J"),
                      "noise_Nm": ms.noise_Nm},
         "model_loop": {"steady_positive_Nm": md.steady_positive_Nm, "steady_negative_Nm": md.steady_negative_Nm,
-                       "loop_width_Nm": _median(md.cycles["loop_width_Nm"]), "energy_J": _median(md.cycles["energy_J"])},
+                       "loop_width_Nm": agree.get("model_width_Nm"), "energy_J": agree.get("model_energy_J")},
+        "loop_statistics": "loop width and energy per cycle: means over the complete cycles (as the agreement "
+                           "uses); steady torques: medians over the strokes' steady parts",
         "agreement": agree, "dahl_fit": dahl,
         "table": _table(ms, md, relative_bin), "table_bins": f"log bins {100 * relative_bin:g} % wide in amplitude "
                                                              f"and speed; means over the cycles of each bin",
