@@ -224,10 +224,18 @@ def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: P
              sig(c["rmse_Nm"]), f"{max(0.0, 100 * c['explained_share']):.0f} %", f"{c['delta_bic']:.1f}",
              f"{c['bic_vs_none']:+.1f}", fmt_p(c["fitness"]["p_value"]), sig(c["cv_rmse_Nm"])]
             for c in r["candidates"]]
-    show(con, "Candidates, best first (evidence: BIC)",
+    show(con, "Candidates, best first (evidence: BIC of the weighted residual)",
          [Column("effect", numeric=False, key=True), Column("fitted parameters +/- standard error", numeric=False),
-          Column("RMSE", "N*m"), Column("explained"), Column("delta BIC"), Column("BIC vs none"),
-          Column("lack of fit p"), Column("CV RMSE", "N*m")], rows)
+          Column("RMSE, unweighted", "N*m"), Column("explained, weighted"), Column("delta BIC"),
+          Column("BIC vs none"), Column("lack of fit p"), Column("CV RMSE", "N*m")], rows)
+    if r.get("pairs"):
+        show(con, "Best pairs (the same BIC scale; delta BIC against the best single effect)",
+             [Column("effects", numeric=False, key=True), Column("fitted parameters +/- standard error", numeric=False),
+              Column("RMSE, unweighted", "N*m"), Column("delta BIC"), Column("lack of fit p")],
+             [[" + ".join(pr["effects"]),
+               "; ".join(_param_text(pr["params"][e], pr["stderr"][e]) for e in pr["effects"]),
+               sig(pr["rmse_Nm"]), f"{pr['bic_vs_best_single']:+.1f}", fmt_p(pr["fitness"]["p_value"])]
+              for pr in r["pairs"][:3]])
     say(con, f"cross-validation: {r['cross_validation']['method']} over {r['cross_validation']['groups']}", "dim")
     for s in r["skipped"]:
         say(con, f"not a candidate: {s['effect']} ({s['reason']})", "dim")
@@ -289,13 +297,19 @@ def fit(config: ConfigReq, data: DataArg,
     for e, vals in out["params"].items():
         for p, v in vals.items():
             se = out["stderr"][e][p]
-            rows.append([f"{e}.{p}" if e != p else p, f"{v:.5g}" + (" (at bound)" if f"{e}.{p}" in out["at_bound"] else ""),
-                         f"{se:.3g}" if se is not None else "undetermined", out["units"][f"{e}.{p}"]])
+            bound = (out.get("resolution_bounds") or {}).get(f"{e}.{p}")
+            value = (f">= {bound['lower_bound_Nm_per_rad']:.3g} (not resolved)" if bound else
+                     f"{v:.5g}" + (" (at bound)" if f"{e}.{p}" in out["at_bound"] else ""))
+            rows.append([f"{e}.{p}" if e != p else p, value,
+                         f"{se:.3g}" if se is not None else ("bound only" if bound else "undetermined"),
+                         out["units"][f"{e}.{p}"]])
     show(con, f"Fit of {', '.join(out['with'])} (error model {out['error_model']})",
          [Column("parameter", numeric=False, key=True), Column("value"), Column("+/- standard error"),
           Column("unit", numeric=False)], rows)
     if out["stderr_note"]:
         say(con, f"note: {out['stderr_note']}", "yellow")
+    for name, b in (out.get("resolution_bounds") or {}).items():
+        say(con, f"{name}: {b['text']}", "yellow")
     if out["correlations"]:
         show(con, "Parameter correlations", [Column("parameters", numeric=False, key=True), Column("correlation")],
              [[k, f"{v:+.3f}"] for k, v in out["correlations"].items()])

@@ -98,7 +98,9 @@ def row_table(problem: Problem, pred: np.ndarray, k: int = 0, outlier_index=()) 
     pct = problem.percent(err)
     return {"line": np.asarray(problem.lines), **problem.row_extras(), "measured_Nm": problem.y,
             "predicted_Nm": pred, "error_Nm": err,
-            "error_pct": pct, "sigma_Nm": np.broadcast_to(problem.noise_sigma(problem.rss(pred), k), (problem.n,)),
+            # z = error / sigma_Nm, row by row, with the sigma shown (the noise floor, or without one the robust
+            # scale of the residual that the outlier test uses)
+            "error_pct": pct, "sigma_Nm": problem.standard_sigma(pred, k),
             "z": -problem.standardized(pred, k), "outlier": flag,
             **{c: v for c, v in problem.columns.items()}}
 

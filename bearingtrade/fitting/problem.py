@@ -345,6 +345,16 @@ class Problem:
         s = self._robust_scale(pred, w) or math.sqrt(np.mean(w**2)) or 1.0
         return w / s
 
+    def standard_sigma(self, pred: np.ndarray, k: int = 0) -> np.ndarray:
+        """The per-row sd [N*m] that :meth:`standardized` divides by: ``error / standard_sigma = z`` exactly."""
+        if self.known_scale:
+            return np.broadcast_to(self.scale, (self.n,))
+        if self.floor.pure is not None:
+            return np.broadcast_to(self.scale * math.sqrt(self.floor.pure.variance), (self.n,))
+        w = self.weighted(pred)
+        s = self._robust_scale(pred, w) or math.sqrt(np.mean(w**2)) or 1.0
+        return np.broadcast_to(self.scale * s, (self.n,))
+
     def _robust_scale(self, pred, w: np.ndarray) -> float:
         """:func:`noise.robust_scale` of ``weighted(pred)``, kept for the last ``pred`` (compare asks three times)."""
         memo = self.__dict__.get("_robust_memo")

@@ -95,6 +95,10 @@ def fit_workflow(problem: Problem, with_: Sequence[str] = (), free: Sequence[str
     rss_before = problem.rss(before)
     mb, ma = problem.metrics(before), problem.metrics(res.predicted)
     params, errs = res.params(), res.errors()
+    bounds = resolution_bounds(problem, res)
+    for name in bounds:
+        eff, _, pname = name.partition(".")
+        errs[eff][pname] = None  # a bound, not a value +/- SE
     labels = res.names
     corr = {} if res.correlation is None else {
         f"{labels[i]} ~ {labels[j]}": float(res.correlation[i, j]) for i in range(len(labels))
@@ -132,6 +136,7 @@ def fit_workflow(problem: Problem, with_: Sequence[str] = (), free: Sequence[str
     report = {
         **problem.summary(), "with": names, "provenance": provenance, "params": params, "stderr": errs, "units": units,
         "at_bound": res.at_bound, "stderr_note": res.stderr_note, "correlations": corr,
+        "resolution_bounds": bounds,
         "covariance": None if cov is None else {"parameters": labels, "matrix": cov},
         "rmse_before_Nm": mb["rmse_Nm"], "rmse_after_Nm": ma["rmse_Nm"], "metrics_before": mb, "metrics_after": ma,
         "fitness_before": problem.fitness(rss_before, k_before).to_dict(), "fitness_after": res.fitness.to_dict(),
@@ -145,6 +150,43 @@ def fit_workflow(problem: Problem, with_: Sequence[str] = (), free: Sequence[str
     }
     report["rows"]["predicted_before_Nm"] = before
     return FitOutcome(report, new_joint, res, problem)
+
+
+def resolution_bounds(problem: Problem, res: FitResult) -> dict[str, dict[str, Any]]:
+    """Fitted parameters these data do not resolve, as bounds: today the Dahl rest slope on a trace.
+
+    The rest slope shows only through the pre-rolling angle ``T_ss / sigma``; it is not resolved when that
+    angle is below the trace's angle resolution (angle noise, encoder step, reversal dead band) or when the
+    fit with ``sigma`` fixed at "infinity" (the others refitted) is worse by less than a chi-square of 4
+    (:func:`bearingtrade.fitting.traces.rest_slope_resolution`). Returns ``{"dahl.rest_slope_Nm_per_rad":
+    {...}}`` for an unresolved one, else ``{}``.
+    """
+    from ..effects import EffectSetting
+    from .traces import angle_resolution_deg, rest_slope_resolution
+    if problem.trace is None or not any(e == "dahl" and p == "rest_slope_Nm_per_rad" for e, p in res.fitted):
+        return {}
+    kin = problem.kin
+    sigma = float(res.params()["dahl"]["rest_slope_Nm_per_rad"])
+    t_ss = float(problem.reference_Nm)
+    res_deg = angle_resolution_deg(kin)[0]
+    delta = None
+    if res_deg > 0 and t_ss > 0:
+        big = t_ss / math.radians(1e-3 * res_deg)
+        fitted = {e for e, _ in res.fitted}
+        dahl = next(s for s in res.settings if s.name == "dahl")
+        steep = EffectSetting(dahl.effect, dict(dahl.params, rest_slope_Nm_per_rad=max(big, sigma)))
+        free = [s for s in res.settings if s.name in fitted and s.name != "dahl"]
+        fixed = [s for s in res.settings if s.name not in fitted] + [steep]
+        try:
+            r_big = fit(problem, free, fixed)
+            dof = max(problem.n - res.k, 1)
+            s2 = 1.0 if problem.known_scale else res.rss / dof
+            if s2 > 0:
+                delta = (r_big.rss - res.rss) / s2
+        except FitError:
+            delta = None
+    info = rest_slope_resolution(kin, t_ss, sigma, delta)
+    return {} if info["resolved"] else {"dahl.rest_slope_Nm_per_rad": info}
 
 
 def _today() -> str:
