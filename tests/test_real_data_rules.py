@@ -145,3 +145,96 @@ def test_no_found_without_a_noise_floor_for_a_single_effect():
         v = diagnose(Problem(TABLE_JOINT, dataset({**design, "torque_Nm": y})))["verdict"]
         assert v["kind"] == "best" and v["effect"] == "seal_drag" and v["confidence"] != "high", v["message"]
         assert "improves the BIC by" in v["message"] and "replicates" in v["message"]
+
+
+# ----------------------------------------------------------------------------- claims the data can carry
+
+from bearingtrade.fitting import traces as F  # noqa: E402
+from bearingtrade.fitting.compare import compare, structure_clause  # noqa: E402
+from bearingtrade.fitting.residuals import periodogram_test, residual_structure  # noqa: E402
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_an_unresolvable_rest_slope_is_a_bound_not_a_value(seed):
+    # sigma = 3000 N*m/rad: pre-rolling angle T/sigma = 7e-5 deg, below the angle noise (3e-4 deg) and the
+    # dead band; loop's own Dahl fit and fit --with dahl both say "sigma >= ...: not resolved", no +/- SE.
+    tr = rig(rest_slope_Nm_per_rad=3000.0, seed=seed, cycles=4)
+    kin = F.kinematics(tr.time_s, tr.angle_deg)
+    f = F.fit_dahl(kin, tr.torque_Nm)
+    assert not f.resolution["resolved"] and f.stderr["rest_slope_Nm_per_rad"] is None
+    assert "not resolved by these data" in f.resolution["text"]
+    bound = f.resolution["lower_bound_Nm_per_rad"]
+    assert 0 < bound < 3000.0  # a true lower bound
+    rep = fit_workflow(Problem(JOINT, data_of(tr)), with_=["dahl"]).report
+    b = rep["resolution_bounds"]["dahl.rest_slope_Nm_per_rad"]
+    assert b["lower_bound_Nm_per_rad"] < 3000.0 and rep["stderr"]["dahl"]["rest_slope_Nm_per_rad"] is None
+    # a resolved one (sigma = 2: 0.11 deg pre-rolling) keeps its value +/- SE
+    tr = rig(seed=seed, cycles=4)
+    f = F.fit_dahl(F.kinematics(tr.time_s, tr.angle_deg), tr.torque_Nm)
+    assert f.resolution["resolved"] and f.stderr["rest_slope_Nm_per_rad"] > 0
+
+
+def test_the_weighted_dahl_fit_is_unbiased_on_a_quantised_encoder():
+    # a 16-bit encoder (0.0055 deg steps, 1/20 of the pre-rolling angle): the per-sample fit, weighted by the
+    # torque error each sample's angle uncertainty causes, gives sigma within 3 standard errors of the truth
+    # in every seed, and the standardised errors average near 0 (no systematic excess)
+    z = []
+    for seed in range(8):
+        tr = rig(encoder_step_deg=360 / 2 ** 16, seed=seed, cycles=4)
+        f = F.fit_dahl(F.kinematics(tr.time_s, tr.angle_deg), tr.torque_Nm)
+        s, se = f.params["rest_slope_Nm_per_rad"], f.stderr["rest_slope_Nm_per_rad"]
+        assert "weighted" in f.weighting and se > 0
+        z.append((s - 2.0) / se)
+    assert max(abs(v) for v in z) < 3.0, z
+    assert abs(np.mean(z)) < 1.5, z
+
+
+def test_a_smooth_residual_over_a_short_travel_claims_no_period():
+    # a noise-free parabola and a single bump over 8 deg: no period (fewer than 2 cycles fit in the span
+    # once a quadratic trend is removed); a real 1 deg ripple over the same travel is still found
+    ang = np.linspace(-4.0, 4.0, 400)
+    for resid in (0.01 * ang ** 2, np.exp(-((ang - 1.0) / 1.5) ** 2)):
+        got = periodogram_test(ang, resid, unit="deg")
+        assert isinstance(got, str) or got["p_value"] > 0.01 or got["cycles_in_span"] >= 1.8
+        rep = residual_structure({"angle_deg": ang}, resid)
+        per = [f for f in rep.findings if f["test"] == "periodogram"]
+        assert not any(f["significant"] for f in per), [f["sentence"] for f in per]
+    rng = np.random.default_rng(0)
+    ripple = np.sin(2 * np.pi * ang / 1.0) + 0.3 * rng.standard_normal(ang.size)
+    got = periodogram_test(ang, ripple, unit="deg")
+    assert got["p_value"] < 1e-6 and got["period"] == pytest.approx(1.0, rel=0.02)
+    assert got["longest_period_searched"] == pytest.approx(8.0 / 1.8, rel=1e-9)
+
+
+def test_no_structure_test_is_never_called_no_structure():
+    # two rows at one preload: no test can run; the wording says so, and never "agrees within noise"
+    design = {"axial_preload_N": np.array([100.0, 100.0, 100.0])}
+    y = noisy(true_torque(design), 0)
+    prob = Problem(TABLE_JOINT, dataset({**design, "torque_Nm": y}), declared=DeclaredNoise(relative=0.02))
+    rep = compare(prob)
+    assert rep["structure"]["tests_run"] == 0
+    assert "no structure test was possible" in rep["agreement"]["message"]
+    assert "no residual structure is significant" not in rep["agreement"]["message"]
+    assert rep["agreement"]["kind"] != "within_noise"
+    v = diagnose(prob)["verdict"]
+    assert "no residual structure is significant" not in v["message"] and v["kind"] != "within_noise"
+
+
+def test_a_speed_column_is_tested_and_the_verdict_names_what_was_tested():
+    design = {"axial_preload_N": np.repeat([60.0, 120.0, 180.0], 6), "speed_deg_s": np.tile([1.0, 2, 4, 8, 12, 16], 3)}
+    y = noisy(true_torque(design), 1)
+    prob = Problem(TABLE_JOINT, dataset({**design, "torque_Nm": y}))
+    from bearingtrade.fitting.compare import structure
+    st = structure(prob, np.asarray(prob.predict(TABLE_JOINT.effects).torque_Nm))
+    tested = {c for f in st.findings for c in f["columns"]}
+    assert "speed_deg_s" in tested
+    text = structure_clause(st)
+    assert "speed_deg_s" in text and "axial_preload_N" in text and f"{len(st.findings)} tests" in text
+
+
+def test_csv_z_is_error_over_the_sigma_shown():
+    design = {"axial_preload_N": np.linspace(40, 200, 12)}
+    for declared in (None, DeclaredNoise(relative=0.02)):
+        y = noisy(true_torque(design), 2) * 1.05
+        rows = compare(Problem(TABLE_JOINT, dataset({**design, "torque_Nm": y}), declared=declared))["rows"]
+        np.testing.assert_allclose(rows["z"], rows["error_Nm"] / rows["sigma_Nm"], rtol=1e-12)

@@ -90,6 +90,8 @@ PERIODOGRAM_MIN_DOF = 6
 #: Fewest cycles of a period inside the angle span for it to be claimed ("about two": a ripple twice per
 #: turn sampled from 5 to 360 deg has 1.97; the search starts there).
 PERIODOGRAM_MIN_CYCLES = 1.8
+#: Below this many cycles in the span a period must also repeat (the same sinusoid on both halves of the span).
+PERIODOGRAM_CHECK_CYCLES = 4.0
 #: Degree of the smooth trend in the angle removed (with the sweep offsets) before the periodogram.
 PERIODOGRAM_TREND_DEGREE = 2
 #: Periodogram frequency grid: samples per peak width 1/span (5, the default of the frequency
@@ -631,9 +633,14 @@ def periodogram_test(angle: ArrayLike, resid: ArrayLike, groups: ArrayLike | Non
         return "the residual is constant within every sweep"
     t = a - ua[0]
     span = float(ua[-1] - ua[0])
-    # a smooth dependence (a bump, a parabola) is not a period: remove a low-order trend in the angle first
-    s, trend_p = _remove_trend(s, t / span if span > 0 else t, g, n_sweeps)
-    r = _remove_trend(r, t / span if span > 0 else t, g, n_sweeps)[0]
+    # a smooth dependence (a bump, a parabola) is not a period: remove a low-order trend in the angle from the
+    # residual first, then take the normal scores of what is left
+    r, trend_p = _remove_trend(r, t / span if span > 0 else t, g, n_sweeps)
+    scale_r = float(np.max(np.abs(r - np.mean(r)))) if r.size else 0.0
+    if scale_r <= 1e-9 * max(float(np.max(np.abs(np.asarray(resid, dtype=float)))), 1e-300):
+        return (f"smooth dependence on the angle; no period resolvable (a degree-{PERIODOGRAM_TREND_DEGREE} trend "
+                f"explains the whole residual)")
+    s = _normal_scores(r, g)
     yy = float(np.mean(s**2)) - float(np.mean(s)) ** 2
     if yy <= 1e-24:
         return (f"smooth dependence on the angle; no period resolvable (a degree-{PERIODOGRAM_TREND_DEGREE} trend "
@@ -671,7 +678,31 @@ def periodogram_test(angle: ArrayLike, resid: ArrayLike, groups: ArrayLike | Non
     else:
         f_best, z_best = float(k[best] * df), float(power[best])
     z_best = min(max(z_best, 0.0), 1.0)
+    # a period repeats: fitted on each half of the span alone, the sinusoid at the peak period must have the
+    # same amplitude and phase. A smooth bump that the sinusoid happens to fit over the whole span does not
+    # (its halves differ by about the amplitude itself); a real ripple does, within the halves' errors.
+    # Checked when the span holds few cycles (< PERIODOGRAM_CHECK_CYCLES), where a bump can pass for a period.
+    period_t = 1.0 / f_best
+    match = None
+    if span / period_t < PERIODOGRAM_CHECK_CYCLES:
+        halves = []
+        for sel in (t < 0.5 * span, t >= 0.5 * span):
+            if sel.sum() < 6:
+                break
+            ph = 2.0 * np.pi * t[sel] / period_t
+            X = np.column_stack([np.ones(sel.sum()), np.cos(ph), np.sin(ph)])
+            coef_h, *_ = np.linalg.lstsq(X, s[sel], rcond=None)
+            left = s[sel] - X @ coef_h
+            cov_h = np.linalg.pinv(X.T @ X) * float(left @ left) / max(sel.sum() - 3, 1)
+            halves.append((coef_h[1:], float(cov_h[1, 1] + cov_h[2, 2])))
+        if len(halves) == 2:
+            diff = float(np.hypot(*(halves[0][0] - halves[1][0])))
+            size = 0.5 * (float(np.hypot(*halves[0][0])) + float(np.hypot(*halves[1][0])))
+            err = math.sqrt(halves[0][1] + halves[1][1])
+            match = {"difference": diff, "amplitude": size, "error": err}
+    repeats = match is None or match["difference"] <= 0.25 * match["amplitude"] + 3.0 * match["error"]
     fap = baluev_fap(z_best, n_h + 1, f_hi, float(np.var(t)))
+    p_period = fap if repeats else 1.0  # no period is claimed for what does not repeat
     # amplitude of the sinusoid in r units, sweep offsets removed
     phase = 2.0 * np.pi * f_best * t
     basis = np.stack([np.cos(phase), np.sin(phase), r])
@@ -684,8 +715,8 @@ def periodogram_test(angle: ArrayLike, resid: ArrayLike, groups: ArrayLike | Non
     noise = 1.0 if sigma_known else _robust_sd(rc - coef[0] * c - coef[1] * sn)
     period = 1.0 / f_best
     turn = {"deg": 360.0, "rad": 2.0 * math.pi}.get(unit)
-    return {"statistic": z_best, "statistic_name": "generalised Lomb-Scargle power", "p_value": fap,
-            "false_alarm_probability": fap, "period": period, "period_unit": unit,
+    return {"statistic": z_best, "statistic_name": "generalised Lomb-Scargle power", "p_value": p_period,
+            "false_alarm_probability": fap, "repeats": bool(repeats), "repeat_match": match, "period": period, "period_unit": unit,
             "period_deg": period * 360.0 / turn if turn else None,
             "cycles_per_turn": turn / period if turn else None,
             "amplitude": amplitude, "amplitude_noise_sd": amplitude / noise if noise > 0 else None,
@@ -1064,6 +1095,11 @@ def _sentence(f: dict[str, Any], alone: set[str]) -> str:
         if sig:
             return (f"the residual repeats every {per} of {cols[0]}{turns} "
                     f"({amp_text}{f.get('cycles_in_span', 0):.3g} cycles in the span, false-alarm p = {p}{adj})")
+        if f.get("repeats") is False:
+            return (f"smooth dependence on {cols[0]}; no period resolvable (the strongest, {per}, does not repeat: "
+                    f"fitted on each half of the span its sinusoid differs by "
+                    f"{f['repeat_match']['difference'] / max(f['repeat_match']['amplitude'], 1e-300):.0%} of its "
+                    f"amplitude)")
         if f.get("trend_p_value") is not None and f["trend_p_value"] < 0.01:
             return (f"smooth dependence on {cols[0]}; no period resolvable (strongest period {per}, false-alarm "
                     f"p = {p}{searched})")
