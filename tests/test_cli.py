@@ -125,7 +125,8 @@ def test_map_ridge_and_chunking_identical():
 def test_effects_lists_builtins():
     d = run_json("effects")
     names = {e["name"] for e in d["effects"]}
-    assert names == {"seal_drag", "viscous_drag", "preload_error", "thermal_preload", "load_friction", "dahl"}
+    assert names == {"seal_drag", "viscous_drag", "preload_error", "thermal_preload", "load_friction", "dahl",
+                     "rig_offset"}
     assert d["effects"][1]["needs"] == ["speed_deg_s"]
 
 

@@ -96,6 +96,7 @@ def dahl(ctx: EffectContext, rest_slope_Nm_per_rad: float) -> np.ndarray:
 
 
 BUILTIN_EFFECTS: dict[str, Effect] = {e.name: e for e in
-                                      (seal_drag, rig_offset, viscous_drag, preload_error, thermal_preload, load_friction, dahl)}
+                                      (seal_drag, viscous_drag, preload_error, thermal_preload, load_friction, dahl,
+                                       rig_offset)}
 
 
