@@ -163,6 +163,8 @@ def _print_preamble(con, r) -> None:
         say(con, f"noise floor: {f}", "yellow")
     if r.get("unit_hint"):
         say(con, f"units? {r['unit_hint']['message']}.", "bold red")
+    elif r.get("model_mismatch"):
+        say(con, f"scale: {r['model_mismatch']['message']}.", "yellow")
 
 
 def _print_context(con, r) -> None:
@@ -364,11 +366,20 @@ def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: P
         [_param_text(c["params"], c["stderr"], [n.split(".", 1)[1] for n in c["at_bound"]]),
          fmt_p(c["fitness"]["p_value"]), sig(c["cv_rmse_Nm"])] if detail else [])
         for c in r["candidates"]]
-    show(con, "Candidates, best first (BIC improvement over adding nothing: higher = better)",
-         [Column("effect", numeric=False, key=True), Column("RMSE", "N*m"), Column("explained"),
+    show(con, "Candidates, best first (BIC of the weighted residual; improvement over adding nothing: higher = "
+              "better)",
+         [Column("effect", numeric=False, key=True), Column("RMSE, unweighted", "N*m"), Column("explained, weighted"),
           Column("BIC improvement"), Column("delta BIC behind best")]
          + ([Column("fitted parameters +/- standard error", numeric=False), Column("lack of fit p"),
              Column("CV RMSE", "N*m")] if detail else []), rows)
+    if r.get("pairs"):
+        show(con, "Best pairs (the same BIC scale; delta BIC against the best single effect)",
+             [Column("effects", numeric=False, key=True), Column("fitted parameters +/- standard error", numeric=False),
+              Column("RMSE, unweighted", "N*m"), Column("delta BIC"), Column("lack of fit p")],
+             [[" + ".join(pr["effects"]),
+               "; ".join(_param_text(pr["params"][e], pr["stderr"][e]) for e in pr["effects"]),
+               sig(pr["rmse_Nm"]), f"{pr['bic_vs_best_single']:+.1f}", fmt_p(pr["fitness"]["p_value"])]
+              for pr in r["pairs"][:3]])
     for c in r["candidates"]:
         for note in c.get("plausibility", []):
             say(con, f"plausibility ({c['effect']}): {note['message']}", "yellow")
@@ -507,6 +518,8 @@ def fit(config: ConfigReq, data: DataArg,
     bullets(con, "", sentences(summary_line(out)))
     if out["stderr_note"]:
         say(con, f"note: {out['stderr_note']}", "yellow")
+    for name, b in (out.get("resolution_bounds") or {}).items():
+        say(con, f"{name}: {b['text']}", "yellow")
     for note in out["plausibility"]:
         say(con, f"plausibility: {note['message']}", "yellow")
     if out["robust"]:
@@ -528,8 +541,12 @@ def fit(config: ConfigReq, data: DataArg,
     for e, vals in out["params"].items():
         for p, v in vals.items():
             se = out["stderr"][e][p]
-            rows.append([f"{e}.{p}" if e != p else p, f"{v:.5g}" + (" (at bound)" if f"{e}.{p}" in out["at_bound"] else ""),
-                         f"{se:.3g}" if se is not None else "undetermined", out["units"][f"{e}.{p}"]])
+            bound = (out.get("resolution_bounds") or {}).get(f"{e}.{p}")
+            value = (f">= {bound['lower_bound_Nm_per_rad']:.3g} (not resolved)" if bound else
+                     f"{v:.5g}" + (" (at bound)" if f"{e}.{p}" in out["at_bound"] else ""))
+            rows.append([f"{e}.{p}" if e != p else p, value,
+                         f"{se:.3g}" if se is not None else ("bound only" if bound else "undetermined"),
+                         out["units"][f"{e}.{p}"]])
     show(con, f"Fit of {', '.join(out['with'])} (error model {out['error_model']})",
          [Column("parameter", numeric=False, key=True), Column("value"), Column("+/- standard error"),
           Column("unit", numeric=False)], rows)

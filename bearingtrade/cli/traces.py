@@ -102,7 +102,8 @@ def loop(config: ConfigReq, data: TraceArg, json_out: JsonOpt = False, png: PngO
               ("energy per cycle", pair("energy_J", "J")),
               ("torque noise", f"{_opt(ms['noise_Nm'])} N*m rms about the running torque"),
               ("trace", f"{r['samples']} samples over {sig(r['duration_s'])} s, {r['reversals']} reversals, "
-                        f"{r['strokes_n']} strokes, {r['cycles_n']} complete cycles (medians over them)")])
+                        f"{r['strokes_n']} strokes, {r['cycles_n']} complete cycles (width and energy: means over the "
+                        f"complete cycles; steady torques: medians)")])
     bullets(con, "loop:", sentences(a["message"]), f"bold {color}")
     if not detail:
         detail_hint(con, "the reversal deadband, the model, the amplitude x speed table, the strokes and the "
@@ -132,7 +133,10 @@ def loop(config: ConfigReq, data: TraceArg, json_out: JsonOpt = False, png: PngO
     fit = r["dahl_fit"]
     if fit:
         p, e = fit["params"], fit["stderr"]
-        rows = [[name, sig(p[key], 5), _opt(e.get(key)), unit] for name, key, unit in
+        res = fit.get("rest_slope_resolution") or {}
+        rows = [[name, (f">= {sig(res['lower_bound_Nm_per_rad'], 3)} (not resolved)"
+                        if key == "rest_slope_Nm_per_rad" and res.get("resolved") is False else sig(p[key], 5)),
+                 _opt(e.get(key)), unit] for name, key, unit in
                 (("rest slope sigma", "rest_slope_Nm_per_rad", "N*m/rad"),
                  ("running torque T_ss", "steady_torque_Nm", "N*m"), ("bias torque", "offset_Nm", "N*m")) if key in p]
         rows.append(["rms residual", sig(fit["rmse_Nm"]), "-", "N*m"])

@@ -141,6 +141,35 @@ def _drift(report, index: dict, z: np.ndarray) -> None:
     report.findings.sort(key=lambda f: (f["p_adjusted"], f["p_value"]))
 
 
+def structure_clause(struct, what: str = "residual") -> str:
+    """What the structure tests found not, in words that name the columns tested and those skipped.
+
+    ``"no residual structure is significant (7 tests on axial_preload_N, speed_deg_s; not tested:
+    temperature_C: constant)"``; with no test run: ``"no structure test was possible (...)"``, never
+    "no structure".
+    """
+    tested: list[str] = []
+    for f in struct.findings:
+        for c in f["columns"]:
+            if c not in tested:
+                tested.append(c)
+    skipped = []
+    for sk in struct.skipped:
+        cols = [c for c in sk.get("columns", []) if c not in tested] or (["the residual"] if sk.get("test") == "all"
+                                                                          and not sk.get("columns") else [])
+        for c in cols:
+            item = f"{c}: {sk['reason']}"
+            if item not in skipped and not any(x.startswith(f"{c}:") for x in skipped):
+                skipped.append(item)
+    not_tested = f"not tested: {'; '.join(skipped[:4])}" + (f" and {len(skipped) - 4} more" if len(skipped) > 4
+                                                                else "") if skipped else ""
+    if not struct.findings:
+        return "no structure test was possible" + (f" ({not_tested})" if not_tested else "")
+    head = (f"no {what} structure is significant ({len(struct.findings)} tests on {', '.join(tested)}, "
+            f"family-wise alpha {struct.family_alpha:g}")
+    return head + (f"; {not_tested})" if not_tested else ")")
+
+
 def row_table(problem: Problem, pred: np.ndarray, k: int = 0, outlier_index=()) -> dict[str, np.ndarray]:
     """Per-row numbers for CSV and plots: error = predicted - measured."""
     err = pred - problem.y
@@ -150,16 +179,27 @@ def row_table(problem: Problem, pred: np.ndarray, k: int = 0, outlier_index=()) 
     labels = {k: v for k, v in problem.row_labels().items() if k not in problem.columns}
     return {"line": np.asarray(problem.lines), **labels, **problem.row_extras(), "measured_Nm": problem.y,
             "predicted_Nm": pred, "error_Nm": err,
-            "error_pct": pct, "sigma_Nm": np.broadcast_to(problem.noise_sigma(problem.rss(pred), k), (problem.n,)),
+            # z = error / sigma_Nm, row by row, with the sigma shown (the noise floor, or without one the robust
+            # scale of the residual that the outlier test uses)
+            "error_pct": pct, "sigma_Nm": problem.standard_sigma(pred, k),
             "z": -problem.standardized(pred, k), "outlier": flag,
             **{c: v for c, v in problem.columns.items()}}
 
 
-def agreement(problem: Problem, fitness, struct, outliers, unit_hint, rms_pct, rmse_Nm) -> dict[str, Any]:
-    """The one-sentence statement of how model and data agree, built only on what the evidence supports."""
+def agreement(problem: Problem, fitness, struct, outliers, unit_hint, rms_pct, rmse_Nm, mismatch=None
+              ) -> dict[str, Any]:
+    """The one-sentence statement of how model and data agree, built only on what the evidence supports.
+
+    A unit slip (``unit_hint``: one factor fits every row) withholds the rest; a large factor that is no
+    unit slip (``mismatch``) leads the statement and the rest follows.
+    """
     sig = struct.significant
     if unit_hint:
         return {"kind": "scale_mismatch", "message": unit_hint["message"] + "."}
+    if mismatch:
+        rest = agreement(problem, fitness, struct, outliers, None, rms_pct, rmse_Nm)
+        return {"kind": rest["kind"], "model_mismatch": True,
+                "message": mismatch["message"][0].upper() + mismatch["message"][1:] + ". " + rest["message"]}
     misfit = (f"an unexplained rms of {rms_pct:.3g} % ({rmse_Nm:.3g} N*m)" if rms_pct is not None
               else f"an unexplained rms of {rmse_Nm:.3g} N*m")
     if not problem.floor.exists:
@@ -177,15 +217,21 @@ def agreement(problem: Problem, fitness, struct, outliers, unit_hint, rms_pct, r
     if not parts and fitness.passes is None:
         return {"kind": "untested", "message": f"The noise floor ({problem.floor.text}) allows no goodness-of-fit "
                                                f"test here: {fitness.text}. The model leaves {misfit}."}
+    clause = structure_clause(struct)
+    if not parts and not struct.findings:
+        return {"kind": "not_detected",
+                "message": f"No misfit is detected ({problem.floor.source}: {fitness.text}, at alpha = "
+                           f"{LACK_OF_FIT_ALPHA:g}), but {clause}, so it cannot be said that the model agrees "
+                           f"within the noise: it leaves {misfit}."}
     if not parts and fitness.weak:
         return {"kind": "not_detected",
                 "message": f"No misfit is detected ({problem.floor.source}: {fitness.text}, at alpha = "
-                           f"{LACK_OF_FIT_ALPHA:g}; no residual structure is significant), but {fitness.weakness}. "
+                           f"{LACK_OF_FIT_ALPHA:g}; {clause}), but {fitness.weakness}. "
                            f"So it cannot be said that the model agrees within the noise: it leaves {misfit}."}
     if not parts:
         return {"kind": "within_noise",
                 "message": f"The model agrees with these data within their noise ({problem.floor.source}: "
-                           f"{fitness.text}, at alpha = {LACK_OF_FIT_ALPHA:g}); no residual structure is significant."}
+                           f"{fitness.text}, at alpha = {LACK_OF_FIT_ALPHA:g}); {clause}."}
     return {"kind": "disagrees", "message": "The model does not agree with these data within their noise: "
                                             + "; ".join(parts) + "."}
 
@@ -513,6 +559,7 @@ def compare(problem: Problem) -> dict[str, Any]:
     struct = structure(problem, pred)
     outl = problem.outliers(pred)
     hint = problem.unit_hint(pred)
+    mismatch = problem.mismatch(pred)
     err = pred - problem.y
     resid = problem.weighted(pred)
     order = worst_rows(np.abs(resid), 5)
@@ -527,8 +574,9 @@ def compare(problem: Problem) -> dict[str, Any]:
     lost_note = [lost_preload_warning(lost, problem.n, "rows", effects=problem.joint.effects)] if lost else []
     return {
         **problem.summary(), "metrics": m, "fitness": fitness.to_dict(), "structure": struct.to_dict(),
-        "outliers": {k: v for k, v in outl.items() if k != "index"}, "unit_hint": hint,
-        "agreement": agreement(problem, fitness, struct, outl, hint, m["rms_pct"], m["rmse_Nm"]),
+        "outliers": {k: v for k, v in outl.items() if k != "index"}, "unit_hint": hint, "model_mismatch": mismatch,
+        "scale_check": problem.scale_check(pred),
+        "agreement": agreement(problem, fitness, struct, outl, hint, m["rms_pct"], m["rmse_Nm"], mismatch),
         "worst_rows": worst, "band_Nm": band,
         "uncertainty_verdict": _band_verdict(problem, pred, band) if band else None, "trends": trends,
         "rows": row_table(problem, pred, 0, outl["index"]), "sigma_label": problem.sigma_label,

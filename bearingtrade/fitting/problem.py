@@ -511,6 +511,16 @@ class Problem:
         s = self._robust_scale(pred, w) or math.sqrt(np.mean(w**2)) or 1.0
         return w / s
 
+    def standard_sigma(self, pred: np.ndarray, k: int = 0) -> np.ndarray:
+        """The per-row sd [N*m] that :meth:`standardized` divides by: ``error / standard_sigma = z`` exactly."""
+        if self.known_scale:
+            return np.broadcast_to(self.scale, (self.n,))
+        if self.floor.pure is not None:
+            return np.broadcast_to(self.scale * math.sqrt(self.floor.pure.variance), (self.n,))
+        w = self.weighted(pred)
+        s = self._robust_scale(pred, w) or math.sqrt(np.mean(w**2)) or 1.0
+        return np.broadcast_to(self.scale * s, (self.n,))
+
     def _robust_scale(self, pred, w: np.ndarray) -> float:
         """:func:`noise.robust_scale` of ``weighted(pred)``, kept for the last ``pred`` (compare asks three times)."""
         memo = self.__dict__.get("_robust_memo")
@@ -559,8 +569,19 @@ class Problem:
             return float(self.floor.pure.dof)
         return float(max(self.n - 1, 1))
 
+    def scale_check(self, pred: np.ndarray) -> dict[str, Any]:
+        """``measured = k predicted + b`` over the rows, weighted by their noise scale (:func:`noise.scale_check`)."""
+        return noise_mod.scale_check(self.y, np.asarray(pred, dtype=float), self.scale)
+
     def unit_hint(self, pred: np.ndarray) -> dict[str, Any] | None:
-        return noise_mod.unit_factor_hint(self.y, np.asarray(pred, dtype=float))
+        """A unit slip (one factor, no offset, within 5 % of a unit factor), or None."""
+        return noise_mod.unit_factor_hint(self.y, np.asarray(pred, dtype=float), check=self.scale_check(pred))
+
+    def mismatch(self, pred: np.ndarray) -> dict[str, Any] | None:
+        """A large factor between measured and predicted that is no unit slip (:func:`noise.model_mismatch`), or None."""
+        if self.unit_hint(pred):
+            return None
+        return noise_mod.model_mismatch(self.scale_check(pred))
 
     def summary(self) -> dict[str, Any]:
         """The preamble every report shares: data, error model, noise floor, duplicates."""
