@@ -99,7 +99,7 @@ def write_table(path: Path, rows: int) -> None:
 
 
 def write_trace(path: Path, rows: int) -> None:
-    from bearingtrade.fitting.traces import synthetic_trace
+    from bearingtrade.fitting.rig import synthetic_trace
     tr = synthetic_trace(cycles=max(1, round(rows / 2000)), frequency_Hz=0.5, sample_rate_Hz=1000.0,
                          steady_torque_Nm=3.825e-3, torque_noise_Nm=4e-5, angle_noise_deg=3e-4,
                          encoder_step_deg=360 / 2**20)

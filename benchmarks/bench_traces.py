@@ -101,7 +101,7 @@ def _write_table(path: Path, rows: int) -> None:
 
 
 def _write_trace(path: Path, rows: int):
-    from bearingtrade.fitting.traces import synthetic_trace
+    from bearingtrade.fitting.rig import synthetic_trace
     tr = synthetic_trace(cycles=max(1, round(rows / 2000)), frequency_Hz=0.5, sample_rate_Hz=1000.0,
                          steady_torque_Nm=3.825e-3, torque_noise_Nm=4e-5, angle_noise_deg=3e-4,
                          encoder_step_deg=360 / 2**20)
@@ -112,7 +112,7 @@ def _write_trace(path: Path, rows: int):
 
 
 def cases(rows: int = ROWS) -> list[dict]:
-    from bearingtrade.fitting import traces as F
+    from bearingtrade.fitting import rig as F
     from bearingtrade.io.table import read_table
     from bearingtrade.io.traces import read_trace
     from bearingtrade.mechanics.dahl import dahl_torque

@@ -11,7 +11,7 @@ Run: python examples/make_rig_trace.py
 """
 from pathlib import Path
 
-from bearingtrade.fitting.traces import angle_history, synthetic_from_angle
+from bearingtrade.fitting.rig import angle_history, synthetic_from_angle
 from bearingtrade.io.config import load_joint
 from bearingtrade.io.outputs import write_text
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from bearingtrade.errors import DataError
-from bearingtrade.fitting.traces import synthetic_trace
+from bearingtrade.fitting.rig import synthetic_trace
 from bearingtrade.io.config import load_joint
 from bearingtrade.io.measurements import read_column, read_measurements
 

@@ -149,7 +149,7 @@ def test_no_found_without_a_noise_floor_for_a_single_effect():
 
 # ----------------------------------------------------------------------------- claims the data can carry
 
-from bearingtrade.fitting import traces as F  # noqa: E402
+from bearingtrade.fitting import rig as F  # noqa: E402
 from bearingtrade.fitting.compare import compare, structure_clause  # noqa: E402
 from bearingtrade.fitting.residuals import periodogram_test, residual_structure  # noqa: E402
 

@@ -15,8 +15,8 @@ import pytest
 
 from bearingtrade.effects import BUILTIN_EFFECTS, EffectSetting
 from bearingtrade.fitting import fit as fit_mod
-from bearingtrade.fitting import trace_problem as TP
-from bearingtrade.fitting import traces as F
+from bearingtrade.fitting.rig import problem as TP
+from bearingtrade.fitting import rig as F
 from bearingtrade.fitting.data import Measurements
 from bearingtrade.fitting.problem import Problem
 from bearingtrade.io.config import load_joint

@@ -17,13 +17,13 @@ from bearingtrade.cli import app
 from bearingtrade.effects import BUILTIN_EFFECTS, EffectSetting
 from bearingtrade.effects.plugins import build_registry
 from bearingtrade.errors import DataError
-from bearingtrade.fitting import traces as F
+from bearingtrade.fitting import rig as F
 from bearingtrade.fitting.compare import STRUCTURE_ROWS, compare, structure
 from bearingtrade.fitting.data import Measurements
 from bearingtrade.fitting.diagnose import diagnose
 from bearingtrade.fitting.noise import setting_groups
 from bearingtrade.fitting.problem import Problem
-from bearingtrade.fitting.trace_problem import BIN_SAMPLES, TraceProblem
+from bearingtrade.fitting.rig.problem import BIN_SAMPLES, TraceProblem
 from bearingtrade.fitting.workflow import fit_workflow
 from bearingtrade.io.config import load_joint
 from bearingtrade.io.measurements import read_measurements

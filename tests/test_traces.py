@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from bearingtrade.errors import DataError, FitError
-from bearingtrade.fitting import traces as F
+from bearingtrade.fitting import rig as F
 from bearingtrade.io.traces import is_trace, read_trace
 from bearingtrade.mechanics.dahl import dahl_cycle_energy, dahl_reversal_torque
 

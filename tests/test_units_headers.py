@@ -18,7 +18,7 @@ from typer.testing import CliRunner
 from bearingtrade.cli import app
 from bearingtrade.errors import ConfigError, DataError
 from bearingtrade.fitting.synthetic import simulate
-from bearingtrade.fitting.traces import synthetic_trace
+from bearingtrade.fitting.rig import synthetic_trace
 from bearingtrade.io.columns import read_headers
 from bearingtrade.io.config import load_joint
 from bearingtrade.io.measurements import read_measurements

@@ -164,7 +164,7 @@ def simulate(config: ConfigArg = None, json_out: JsonOpt = False, png: PngOpt = 
              delimiter: DelimiterOpt = None, decimal: DecimalOpt = None, detail: DetailOpt = False) -> None:
     """The torque the joint's model gives for an angle history, with its hysteresis loop: a sinusoid (--amplitude,
     --frequency, --cycles, --rate) or a CSV (--angles). --csv writes the simulated trace, which `loop` reads."""
-    from ..fitting.traces import angle_history
+    from ..fitting.rig import angle_history
     from ..io.outputs import write_csv_blocks
     from ..reporting.plots_traces import plot_simulate
     from ..reporting.reports import csv_identity

@@ -97,7 +97,7 @@ def _subproblem(problem: Problem) -> Problem | None:
     """A smaller problem with the same error model, whose optimum is near this one's (kept on the problem), or None.
 
     A large table: a seeded subsample of its rows. A long trace: a window of whole strokes
-    (:meth:`~bearingtrade.fitting.trace_problem.TraceProblem.warm_start_problem`), since its bins share the
+    (:meth:`~bearingtrade.fitting.rig.problem.TraceProblem.warm_start_problem`), since its bins share the
     Dahl state along the path and cannot be drawn at random.
     """
     if problem.trace is not None:

@@ -14,7 +14,7 @@ Error models (the *shape* of the noise across rows; stated in every report):
     the same noise in N*m on every row.
 ``stroke``
     (default for rig traces) each stroke's measured torque noise; see
-    :mod:`~bearingtrade.fitting.trace_problem`, where a trace is reduced to bin means.
+    :mod:`~bearingtrade.fitting.rig.problem`, where a trace is reduced to bin means.
 
 The *level* of the noise comes from the :class:`~bearingtrade.fitting.noise.NoiseFloor`:
 known with ``sigma``; otherwise from replicates when the data repeat a setting; otherwise
@@ -82,7 +82,7 @@ class Problem:
     keep : optional boolean mask over the data rows (robust fits rank on the inliers)
     """
 
-    #: the rig trace the rows come from (a :class:`~bearingtrade.fitting.trace_problem.TraceProblem`), else None
+    #: the rig trace the rows come from (a :class:`~bearingtrade.fitting.rig.problem.TraceProblem`), else None
     trace = None
     #: rows whose torque is steady (all of a table's): the [uncertainty] band's ratios use them
     steady_rows = None
@@ -92,7 +92,7 @@ class Problem:
     def __new__(cls, joint=None, data=None, *args, **kwargs):
         # a trace is reduced to bin means and compared along its path: the same calls, another problem
         if cls is Problem and getattr(data, "trace", None) is not None:
-            from .trace_problem import TraceProblem
+            from .rig.problem import TraceProblem
             cls = TraceProblem
         return super().__new__(cls)
 

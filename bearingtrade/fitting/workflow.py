@@ -160,11 +160,11 @@ def resolution_bounds(problem: Problem, res: FitResult) -> dict[str, dict[str, A
     The rest slope shows only through the pre-rolling angle ``T_ss / sigma``; it is not resolved when that
     angle is below the trace's angle resolution (angle noise, encoder step, reversal dead band) or when the
     fit with ``sigma`` fixed at "infinity" (the others refitted) is worse by less than a chi-square of 4
-    (:func:`bearingtrade.fitting.traces.rest_slope_resolution`). Returns ``{"dahl.rest_slope_Nm_per_rad":
+    (:func:`bearingtrade.fitting.rig.rest_slope_resolution`). Returns ``{"dahl.rest_slope_Nm_per_rad":
     {...}}`` for an unresolved one, else ``{}``.
     """
     from ..effects import EffectSetting
-    from .traces import angle_resolution_deg, rest_slope_resolution
+    from .rig.dahl_fit import angle_resolution_deg, rest_slope_resolution
     if problem.trace is None or not any(e == "dahl" and p == "rest_slope_Nm_per_rad" for e, p in res.fitted):
         return {}
     kin = problem.kin

@@ -23,7 +23,7 @@ temperature) are passed on as they are in ``columns``; text columns in ``labels`
 
 Every odd case (time backwards, repeated stamps, gaps, noise, no reversal, a constant
 angle, a zero, unsigned or reversed torque) is handled as stated in
-:mod:`bearingtrade.fitting.traces`.
+:mod:`bearingtrade.fitting.rig`.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ from typing import Sequence
 import numpy as np
 
 from ..errors import DataError
-from ..fitting.traces import Kinematics, check_torque, kinematics
+from ..fitting.rig import Kinematics, check_torque, kinematics
 from ..units import NM_PER_OZIN, torque_magnitude_error
 from .columns import QUANTITIES, read_units_table
 from .table import Table, show_cell
@@ -352,7 +352,7 @@ def read_angle_history(path: str | Path, *, delimiter: str | None = None, decima
     ------
     DataError
         a missing or non-numeric ``time_s`` / ``angle_deg`` column (time order and motion are
-        checked by :func:`bearingtrade.fitting.traces.kinematics`).
+        checked by :func:`bearingtrade.fitting.rig.kinematics`).
     """
     p = Path(path)
     table = _motion_table(p, delimiter, decimal, [], "an angle history needs", True)

@@ -23,7 +23,7 @@ motion, and its torque depends on the path:
 * **without** it, the torque is ``direction * T_ss``: Coulomb friction, a rectangular loop.
 
 The path is the trace's clean angle (monotone within each stroke, continuous at reversals;
-:class:`bearingtrade.fitting.traces.Kinematics`); the state at the first sample is an input (rest,
+:class:`bearingtrade.fitting.rig.Kinematics`); the state at the first sample is an input (rest,
 zero torque, by default: the state at the start of a record is unknown, so comparisons leave the
 first stroke out).
 

@@ -12,7 +12,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import DataError
-from ..fitting.traces import Kinematics, LoopStats, fit_dahl, kinematics, loop_statistics, loop_table
+from ..fitting.rig import Kinematics, LoopStats, fit_dahl, kinematics, loop_statistics, loop_table
 from ..mechanics.dahl import dahl_cycle_energy, dahl_reversal_torque
 from ..model.trace import TraceEvaluation, trace_torque
 from ..model.checks import lost_preload_warning, preload_lost
@@ -183,7 +183,7 @@ def agreement(ms: LoopStats, md: LoopStats, resolution_deg: float = 0.0) -> dict
     """Measured against model, cycle by cycle: loop width and energy per cycle, in noise standard errors.
 
     Each cycle's measured width and energy have a noise standard error (from the torque noise of its
-    strokes, :func:`~bearingtrade.fitting.traces.loop_statistics`); the model's have none. A cycle
+    strokes, :func:`~bearingtrade.fitting.rig.loop_statistics`); the model's have none. A cycle
     differs when ``|measured - model|`` exceeds the threshold of
     :func:`bearingtrade.fitting.noise.outlier_threshold` over all the tests (Bonferroni at 5 %, at
     least 3.5 sd). The running level, the mean of the two directions' steady torques, is tested in

@@ -26,7 +26,7 @@ is for breakaway data):
 ``stroke`` (the default)
     the torque noise of each stroke, measured from the data: the rms of the torque about its
     centred 15-sample moving average over the stroke's steady part
-    (:func:`~bearingtrade.fitting.traces.loop_statistics`), so a bin of m samples has
+    (:func:`~bearingtrade.fitting.rig.loops.loop_statistics`), so a bin of m samples has
     ``sigma = c s_k / sqrt(m)``. ``c >= 1`` corrects for serially correlated noise: the robust
     scale of the second differences of consecutive full bins in steady parts, in units of what
     white noise would give (1 for white noise; flagged above 1.2). A known-sigma floor: chi-square
@@ -57,17 +57,18 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..effects import EffectSetting
-from ..errors import DataError
-from ..mechanics.dahl import dahl_path
-from ..model import evaluate
-from ..model.trace import along_path, fixed_sign_torque, split_dahl
-from ..spec import present_keys
-from . import noise as noise_mod
-from .noise import NoiseFloor
-from .model_form import SOURCE as MODEL_FORM_SOURCE
-from .problem import ERROR_MODELS, Problem, fallback_notes, metrics
-from .traces import Kinematics, LoopStats, loop_statistics
+from ...effects import EffectSetting
+from ...errors import DataError
+from ...mechanics.dahl import dahl_path
+from ...model import evaluate
+from ...model.trace import along_path, fixed_sign_torque, split_dahl
+from ...spec import present_keys
+from .. import noise as noise_mod
+from ..noise import NoiseFloor
+from ..model_form import SOURCE as MODEL_FORM_SOURCE
+from ..problem import ERROR_MODELS, Problem, fallback_notes, metrics
+from .kinematics import Kinematics
+from .loops import LoopStats, loop_statistics
 
 #: Most samples in one bin.
 BIN_SAMPLES = 25
