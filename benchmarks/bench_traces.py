@@ -46,12 +46,12 @@ if case == "read":
 elif case in ("read_compare", "read_diagnose", "trace_compare", "trace_diagnose"):
     from bearingtrade.io.config import load_joint
     from bearingtrade.io.measurements import read_measurements
-    from bearingtrade.fitting.problem import Problem
+    from bearingtrade.fitting.factory import problem_for
     joint = load_joint()
     if case.startswith("trace"):
         from bearingtrade.effects import BUILTIN_EFFECTS, EffectSetting
         joint = joint.replace(effects=[EffectSetting(BUILTIN_EFFECTS["dahl"], {"rest_slope_Nm_per_rad": 2.0})])
-    problem = Problem(joint, read_measurements(path, joint))
+    problem = problem_for(joint, read_measurements(path, joint))
     if case.endswith("compare"):
         from bearingtrade.fitting.compare import compare
         extra = compare(problem)["agreement"]["kind"]
@@ -136,11 +136,11 @@ def cases(rows: int = ROWS) -> list[dict]:
         secs, peak, kind = min(runs)
         out.append({"name": "read_compare_1e6", "rows": rows, "seconds": secs, "ratio": secs / lt, "peak_MiB": peak,
                     "target_ratio": 5.0, "target_MiB": 400, "agreement": kind, **common,
-                    "note": "read_measurements + Problem + compare (library), best of 2 fresh processes"})
+                    "note": "read_measurements + problem_for + compare (library), best of 2 fresh processes"})
         secs, peak, verdict = _subprocess("read_diagnose", table)
         out.append({"name": "diagnose_1e6", "rows": rows, "seconds": secs, "peak_MiB": peak, "target_seconds": 10.0,
                     "verdict": verdict, **common,
-                    "note": "read_measurements + Problem + diagnose (library) on 10^6 distinct random settings"})
+                    "note": "read_measurements + problem_for + diagnose (library) on 10^6 distinct random settings"})
 
         trace_path = Path(tmp) / "trace.csv"
         tr = _write_trace(trace_path, rows)

@@ -113,3 +113,83 @@ def test_the_checker_can_fail(tmp_path):
     bad.write_text("from ...model import evaluate\nimport typer\n")
     found = {layer_of(n) for n, _ in imports(bad, ("mechanics", "sub", "bad"))}
     assert "model" in found
+
+
+def module_name(parts: tuple[str, ...]) -> str:
+    names = ["bearingtrade", *parts]
+    return ".".join(names[:-1] if names[-1] == "__init__" else names)
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Every module of the package (root and sub-package ``__init__`` included) and the package modules it
+    imports, at any depth of the file (imports inside functions count: a lazy import does not mend a circle).
+    ``from a import b`` is an edge to ``a.b`` when that is a module, else to ``a``."""
+    files = [(p, p.relative_to(PKG).with_suffix("").parts) for p in sorted(PKG.rglob("*.py"))]
+    names = {module_name(parts) for _, parts in files}
+    graph: dict[str, set[str]] = {}
+    for path, parts in files:
+        own = module_name(parts)
+        out = graph.setdefault(own, set())
+        tree = ast.parse(path.read_text(), str(path))
+        for name, _ in imports(path, parts):
+            if name in names and name != own:
+                out.add(name)
+        for node in ast.walk(tree):  # from pkg import submodule
+            if isinstance(node, ast.ImportFrom) and node.module:
+                base = (".".join(["bearingtrade", *parts[:-1]][: len(parts) - node.level + 1] + [node.module])
+                        if node.level else node.module)
+                for a in node.names:
+                    if f"{base}.{a.name}" in names and f"{base}.{a.name}" != own:
+                        out.discard(base)
+                        out.add(f"{base}.{a.name}")
+    return graph
+
+
+def circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan), each sorted: the import circles."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    found: list[list[str]] = []
+    sys.setrecursionlimit(max(sys.getrecursionlimit(), 10 * len(graph) + 100))
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                found.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_no_import_circle():
+    # No two modules of the package import each other, directly or around a loop, not even lazily inside a
+    # function (circles are mended by moving the shared part down). A failure names the modules of each circle.
+    graph = import_graph()
+    assert "bearingtrade.fitting.rig.problem" in graph["bearingtrade.fitting.factory"]
+    assert circles(graph) == []
+
+
+def test_the_circle_finder_can_fail():
+    # a planted loop a -> b -> c -> a and a self-contained tail d -> a are told apart
+    assert circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert circles({"a": {"b"}, "b": set()}) == []

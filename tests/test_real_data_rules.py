@@ -18,7 +18,7 @@ from bearingtrade.errors import PluginError  # noqa: E402
 from bearingtrade.fitting import noise as noise_mod  # noqa: E402
 from bearingtrade.fitting.diagnose import diagnose  # noqa: E402
 from bearingtrade.fitting.noise import DeclaredNoise  # noqa: E402
-from bearingtrade.fitting.problem import Problem  # noqa: E402
+from bearingtrade.fitting.factory import problem_for  # noqa: E402
 from bearingtrade.fitting.synthetic import planted  # noqa: E402
 from bearingtrade.fitting.workflow import fit_workflow  # noqa: E402
 from bearingtrade.units import NM_PER_LBFIN  # noqa: E402
@@ -46,7 +46,7 @@ def test_fit_recovers_an_offset_and_the_rest_slope_on_a_trace(seed):
     # fit --with rig_offset --with dahl must recover the offset within 10 % and sigma within 10 %;
     # seal_drag (symmetric) cannot, and no unit slip is hinted.
     off = -0.3 * T_RUN
-    prob = Problem(JOINT, data_of(rig(offset_Nm=off, seed=seed)))
+    prob = problem_for(JOINT, data_of(rig(offset_Nm=off, seed=seed)))
     p = fit_workflow(prob, with_=["rig_offset", "dahl"]).report
     assert p["params"]["rig_offset"]["offset_Nm"] == pytest.approx(off, rel=0.10)
     assert p["params"]["dahl"]["rest_slope_Nm_per_rad"] == pytest.approx(2.0, rel=0.10)
@@ -59,7 +59,7 @@ def test_an_offset_on_a_joint_far_from_the_model_is_no_unit_alarm():
     # the verdict is given, led by "the model does not describe these data (factor k)".
     for seed in range(3):
         tr = rig(steady_torque_Nm=49 * T_RUN, offset_Nm=-40 * T_RUN, seed=seed, cycles=4)
-        prob = Problem(JOINT, data_of(tr))
+        prob = problem_for(JOINT, data_of(tr))
         pred = np.asarray(prob.predict(JOINT.effects).torque_Nm)
         pos = (prob.y > 0) & (pred > 0)
         assert 6 < np.median(prob.y[pos] / pred[pos]) < 12   # the old ratio rule's trap
@@ -79,7 +79,7 @@ def test_unit_hint_only_within_5_percent_of_a_factor(factor, hinted):
     design = {"axial_preload_N": np.repeat(np.linspace(40, 200, 9), 2)}
     for seed in range(4):
         y = noisy(true_torque(design), seed) * factor
-        prob = Problem(TABLE_JOINT, dataset({**design, "torque_Nm": y}))
+        prob = problem_for(TABLE_JOINT, dataset({**design, "torque_Nm": y}))
         rep = diagnose(prob)
         if hinted:
             assert rep["unit_hint"] and "8.851" in rep["unit_hint"]["message"], (factor, seed)
@@ -107,7 +107,7 @@ def palmgren(seed, sigma=None):
     base = true_torque(design)
     truth = [planted(TABLE_JOINT, "seal_drag", torque_Nm=3 * base.mean()), planted(TABLE_JOINT, "load_friction", f1=4e-3)]
     y = noisy(true_torque(design, truth), seed, rel=0.03)
-    return Problem(TABLE_JOINT, dataset({**design, "torque_Nm": y}), declared=sigma)
+    return problem_for(TABLE_JOINT, dataset({**design, "torque_Nm": y}), declared=sigma)
 
 
 def named_pair(v):
@@ -142,7 +142,7 @@ def test_no_found_without_a_noise_floor_for_a_single_effect():
     design = {"axial_preload_N": np.geomspace(20, 400, 20)}
     for seed in range(3):
         y = noisy(true_torque(design, [planted(TABLE_JOINT, "seal_drag", torque_Nm=3e-4)]), seed)
-        v = diagnose(Problem(TABLE_JOINT, dataset({**design, "torque_Nm": y})))["verdict"]
+        v = diagnose(problem_for(TABLE_JOINT, dataset({**design, "torque_Nm": y})))["verdict"]
         assert v["kind"] == "best" and v["effect"] == "seal_drag" and v["confidence"] != "high", v["message"]
         assert "improves the BIC by" in v["message"] and "replicates" in v["message"]
 
@@ -165,7 +165,7 @@ def test_an_unresolvable_rest_slope_is_a_bound_not_a_value(seed):
     assert "not resolved by these data" in f.resolution["text"]
     bound = f.resolution["lower_bound_Nm_per_rad"]
     assert 0 < bound < 3000.0  # a true lower bound
-    rep = fit_workflow(Problem(JOINT, data_of(tr)), with_=["dahl"]).report
+    rep = fit_workflow(problem_for(JOINT, data_of(tr)), with_=["dahl"]).report
     b = rep["resolution_bounds"]["dahl.rest_slope_Nm_per_rad"]
     assert b["lower_bound_Nm_per_rad"] < 3000.0 and rep["stderr"]["dahl"]["rest_slope_Nm_per_rad"] is None
     # a resolved one (sigma = 2: 0.11 deg pre-rolling) keeps its value +/- SE
@@ -210,7 +210,7 @@ def test_no_structure_test_is_never_called_no_structure():
     # two rows at one preload: no test can run; the wording says so, and never "agrees within noise"
     design = {"axial_preload_N": np.array([100.0, 100.0, 100.0])}
     y = noisy(true_torque(design), 0)
-    prob = Problem(TABLE_JOINT, dataset({**design, "torque_Nm": y}), declared=DeclaredNoise(relative=0.02))
+    prob = problem_for(TABLE_JOINT, dataset({**design, "torque_Nm": y}), declared=DeclaredNoise(relative=0.02))
     rep = compare(prob)
     assert rep["structure"]["tests_run"] == 0
     assert "no structure test was possible" in rep["agreement"]["message"]
@@ -223,7 +223,7 @@ def test_no_structure_test_is_never_called_no_structure():
 def test_a_speed_column_is_tested_and_the_verdict_names_what_was_tested():
     design = {"axial_preload_N": np.repeat([60.0, 120.0, 180.0], 6), "speed_deg_s": np.tile([1.0, 2, 4, 8, 12, 16], 3)}
     y = noisy(true_torque(design), 1)
-    prob = Problem(TABLE_JOINT, dataset({**design, "torque_Nm": y}))
+    prob = problem_for(TABLE_JOINT, dataset({**design, "torque_Nm": y}))
     from bearingtrade.fitting.compare import structure
     st = structure(prob, np.asarray(prob.predict(TABLE_JOINT.effects).torque_Nm))
     tested = {c for f in st.findings for c in f["columns"]}
@@ -236,5 +236,5 @@ def test_csv_z_is_error_over_the_sigma_shown():
     design = {"axial_preload_N": np.linspace(40, 200, 12)}
     for declared in (None, DeclaredNoise(relative=0.02)):
         y = noisy(true_torque(design), 2) * 1.05
-        rows = compare(Problem(TABLE_JOINT, dataset({**design, "torque_Nm": y}), declared=declared))["rows"]
+        rows = compare(problem_for(TABLE_JOINT, dataset({**design, "torque_Nm": y}), declared=declared))["rows"]
         np.testing.assert_allclose(rows["z"], rows["error_Nm"] / rows["sigma_Nm"], rtol=1e-12)

@@ -18,7 +18,7 @@ from bearingtrade.fitting import fit as fit_mod
 from bearingtrade.fitting.rig import problem as TP
 from bearingtrade.fitting import rig as F
 from bearingtrade.fitting.data import Measurements
-from bearingtrade.fitting.problem import Problem
+from bearingtrade.fitting.factory import problem_for
 from bearingtrade.io.config import load_joint
 from bearingtrade.io.traces import Trace
 
@@ -29,7 +29,7 @@ SIGMA = 2.0
 CYCLES = 70  # 140 001 samples: above WARM_START_SAMPLES (131 072)
 
 
-def _problem(seed: int, seal_Nm: float, start_sigma: float) -> Problem:
+def _problem(seed: int, seal_Nm: float, start_sigma: float) -> TP.TraceProblem:
     tr = F.synthetic_trace(cycles=CYCLES, steady_torque_Nm=T_RUN + seal_Nm, rest_slope_Nm_per_rad=SIGMA,
                            torque_noise_Nm=0.01 * T_RUN, angle_noise_deg=3e-4, encoder_step_deg=360 / 2**20,
                            seed=seed)
@@ -38,7 +38,7 @@ def _problem(seed: int, seal_Nm: float, start_sigma: float) -> Problem:
     data = Measurements(Path("rig.csv"), tr.torque_Nm, "torque_Nm", None, {}, kin.conditions(), {}, kin.lines, [],
                         trace=trace)
     joint = JOINT.replace(effects=[EffectSetting(BUILTIN_EFFECTS["dahl"], {"rest_slope_Nm_per_rad": start_sigma})])
-    return Problem(joint, data)
+    return problem_for(joint, data)
 
 
 def _counting(monkeypatch) -> dict:
@@ -74,7 +74,7 @@ def test_warm_start_on_a_trace_finds_the_cold_start_optimum(seed, seal_Nm, with_
 
     monkeypatch.setattr(TP, "WARM_START_SAMPLES", 10 ** 9)
     counts["full"] = 0
-    cold = fit_mod.fit(Problem(p.joint, p.data), free)
+    cold = fit_mod.fit(problem_for(p.joint, p.data), free)
     # the same optimum: to 1 % of a standard error, the same weighted misfit to 1e-9
     np.testing.assert_allclose(warm.values, cold.values, rtol=0, atol=0.01 * float(np.min(cold.stderr)))
     for j in range(warm.k):
@@ -99,4 +99,4 @@ def test_short_traces_and_windows_get_no_warm_start():
     trace = Trace(Path("rig.csv"), short.torque_Nm, "torque_Nm", kin, kin.lines)
     data = Measurements(Path("rig.csv"), short.torque_Nm, "torque_Nm", None, {}, kin.conditions(), {}, kin.lines,
                         [], trace=trace)
-    assert Problem(p.joint, data).warm_start_problem() is None
+    assert problem_for(p.joint, data).warm_start_problem() is None

@@ -22,6 +22,7 @@ from bearingtrade.fitting.compare import STRUCTURE_ROWS, compare, structure
 from bearingtrade.fitting.data import Measurements
 from bearingtrade.fitting.diagnose import diagnose
 from bearingtrade.fitting.noise import setting_groups
+from bearingtrade.fitting.factory import problem_for
 from bearingtrade.fitting.problem import Problem
 from bearingtrade.fitting.rig.problem import BIN_SAMPLES, TraceProblem
 from bearingtrade.fitting.workflow import fit_workflow
@@ -119,7 +120,7 @@ def test_bins_cover_the_used_samples_once_within_strokes():
     # one stroke; earlier samples are in none; the problem's rows are the bin means of the torque and of
     # the model along the trace. A failure breaks the statistics' independent-rows premise.
     tr = rig(seed=3)
-    p = Problem(with_dahl(), data_of(tr))
+    p = problem_for(with_dahl(), data_of(tr))
     assert isinstance(p, TraceProblem) and p.error_model == "stroke" and p.known_scale
     b, kin = p.bins, p.kin
     used = np.arange(kin.n) >= kin.reversals[0]
@@ -132,17 +133,37 @@ def test_bins_cover_the_used_samples_once_within_strokes():
                                / b.counts, rtol=1e-12)
 
 
+def test_problem_for_builds_the_trace_problem_and_problem_refuses_a_trace():
+    # One factory chooses: a trace gives a TraceProblem on bin means, a table a plain Problem; the table class
+    # never turns into a trace problem (it refuses a trace, naming the factory). What differs is said by the
+    # problem: rows vs steady bins, signed torque, the grammar search, and time blocks for cross-validation.
+    tr = rig(cycles=2)
+    d = data_of(tr)
+    p = problem_for(JOINT, d)
+    assert type(p) is TraceProblem and p.is_trace and p.signed_torque and not p.searches_terms
+    assert p.unit_of_rows() == "steady bins" and p.n == p.bins.counts.size < tr.time_s.size
+    assert p.cv_groups()[1].endswith("(time)")
+    with pytest.raises(DataError, match="rig trace.*problem_for"):
+        Problem(JOINT, d)
+    table = Measurements(Path("t.csv"), np.linspace(1e-3, 2e-3, 12), "torque_Nm", None, {},
+                         {"axial_preload_N": np.linspace(40.0, 150.0, 12)}, {}, list(range(2, 14)))
+    q = problem_for(JOINT, table)
+    assert type(q) is Problem and not q.is_trace and not q.signed_torque and q.searches_terms
+    assert q.unit_of_rows() == "rows" and q.n == 12 and q.warm_start_problem() is None
+    assert q.cv_groups()[1] == "the 12 levels of axial_preload_N"
+
+
 def test_error_models_for_signed_torque():
     # The relative model is refused on a trace (the torque changes sign), naming the alternatives; the
     # stroke model is refused on a table; absolute gives no noise floor. A failure means a signed torque
     # would be weighted by its own (sign-changing) reading.
     d = data_of(rig(cycles=2))
     with pytest.raises(DataError, match="relative error model needs positive torques.*signed.*stroke"):
-        Problem(JOINT, d, "relative")
-    assert Problem(JOINT, d, "absolute").floor.source == "none"
+        problem_for(JOINT, d, "relative")
+    assert problem_for(JOINT, d, "absolute").floor.source == "none"
     table = Measurements(Path("t.csv"), np.full(5, 1e-3), "torque_Nm", None, {}, {}, {}, list(range(5)))
     with pytest.raises(DataError, match="stroke error model is for rig traces"):
-        Problem(JOINT, table, "stroke")
+        problem_for(JOINT, table, "stroke")
 
 
 def test_the_true_model_agrees_within_noise_on_most_seeds():
@@ -150,7 +171,7 @@ def test_the_true_model_agrees_within_noise_on_most_seeds():
     # lack of fit and the structure tests each hold a family-wise level of 1 %, so at most 2 of the 20 may
     # disagree. A failure means the bin sigmas or the path are biased (the noisy reversal extreme led the
     # rotation by 0.7 noise sd before the turning-point estimate; that alone failed 8 of 10 seeds).
-    bad = [s for s in SEEDS if compare(Problem(with_dahl(), data_of(rig(seed=s))))["agreement"]["kind"]
+    bad = [s for s in SEEDS if compare(problem_for(with_dahl(), data_of(rig(seed=s))))["agreement"]["kind"]
            != "within_noise"]
     assert len(bad) <= 2, bad
 
@@ -185,7 +206,7 @@ def test_fit_dahl_on_a_trace_recovers_the_rest_slope_with_the_model_steady_torqu
         tr = rig(seed=seed)
         d = data_of(tr)
         assert d.trace.kinematics.reversals.size == tr.reversals.size == 12
-        out = fit_workflow(Problem(JOINT, d), with_=["dahl"]).report
+        out = fit_workflow(problem_for(JOINT, d), with_=["dahl"]).report
         sigma, se = out["params"]["dahl"]["rest_slope_Nm_per_rad"], out["stderr"]["dahl"]["rest_slope_Nm_per_rad"]
         assert sigma == pytest.approx(SIGMA, rel=0.02) and abs(sigma - SIGMA) < 4 * se, (seed, sigma, se)
         reached += bool(out["fitness_after"]["passes"])
@@ -198,7 +219,7 @@ def test_fit_dahl_with_the_steady_torque_free():
     # 0.3 % of the planted one. A failure means the level and the slope are not separated on a trace.
     joint = JOINT.with_inputs(sliding_mu=JOINT.inputs["sliding_mu"] * 1.06)
     for seed in SEEDS:
-        out = fit_workflow(Problem(joint, data_of(rig(seed=seed))), with_=["dahl"], free=["sliding_mu"])
+        out = fit_workflow(problem_for(joint, data_of(rig(seed=seed))), with_=["dahl"], free=["sliding_mu"])
         sigma = out.report["params"]["dahl"]["rest_slope_Nm_per_rad"]
         assert sigma == pytest.approx(SIGMA, rel=0.02), seed
         assert float(out.joint.evaluate(effects=[]).torque_Nm) == pytest.approx(T_RUN, rel=3e-3), seed
@@ -221,10 +242,10 @@ def test_a_ripple_in_the_joint_angle_is_found_through_angle_deg():
     # failure means the angle condition is not what an angle-periodic effect sees.
     registry = build_registry([WAVINESS])
     joint = with_dahl().replace(registry=registry)
-    v = diagnose(Problem(joint, data_of(_ripple_trace(0))))["verdict"]
+    v = diagnose(problem_for(joint, data_of(_ripple_trace(0))))["verdict"]
     assert v["kind"] == "found" and v["effect"] == "race_waviness", v["message"]
     for seed in SEEDS:
-        out = fit_workflow(Problem(joint, data_of(_ripple_trace(seed))), with_=["race_waviness"]).report
+        out = fit_workflow(problem_for(joint, data_of(_ripple_trace(seed))), with_=["race_waviness"]).report
         p = out["params"]["race_waviness"]
         assert p["amplitude_Nm"] == pytest.approx(0.04 * T_RUN, rel=0.05), seed
         assert p["phase_deg"] == pytest.approx(20.0, abs=2.0), seed
@@ -235,8 +256,8 @@ def test_a_ripple_in_the_joint_angle_is_found_through_angle_deg():
         func=lambda ctx, amplitude_Nm, phase_deg: amplitude_Nm * np.sin(2 * np.deg2rad(ctx.conditions["rotation_deg"]
                                                                                       - phase_deg)))
     joint_rot = joint.replace(registry=dict(registry, race_waviness=by_rotation))
-    right = fit_workflow(Problem(joint, data_of(_ripple_trace(1))), with_=["race_waviness"]).report
-    rot = fit_workflow(Problem(joint_rot, data_of(_ripple_trace(1))), with_=["race_waviness"]).report
+    right = fit_workflow(problem_for(joint, data_of(_ripple_trace(1))), with_=["race_waviness"]).report
+    rot = fit_workflow(problem_for(joint_rot, data_of(_ripple_trace(1))), with_=["race_waviness"]).report
     assert right["fitness_after"]["passes"]
     assert rot["fitness_after"]["rms_over_noise"] > 3 * right["fitness_after"]["rms_over_noise"]
 
@@ -392,7 +413,7 @@ def test_problem_predictions_equal_the_model_on_full_arrays():
     d = Measurements(Path("t.csv"), rng.uniform(2e-3, 6e-3, n), "torque_Nm", None,
                      {"axial_preload_N": rng.choice([55.0, 110.0, 220.0], n)},
                      {"speed_deg_s": rng.uniform(0, 5, n), "temperature_C": rng.uniform(0, 40, n)}, {}, list(range(n)))
-    p = Problem(JOINT, d)
+    p = problem_for(JOINT, d)
     full = {k: np.broadcast_to(np.asarray(d.overrides.get(k, JOINT.inputs[k]), dtype=float), (n,)).copy()
             for k in JOINT.inputs}
     from bearingtrade.effects import free_input_effect
@@ -413,7 +434,7 @@ def test_structure_tests_use_a_stable_subsample_above_the_cap():
     temp = rng.uniform(0, 40, n)
     d = Measurements(Path("big.csv"), T_RUN * (1 + 0.002 * (temp - 20) / 20 + 0.01 * rng.standard_normal(n)),
                      "torque_Nm", None, {}, {"temperature_C": temp}, {}, np.arange(n))
-    p = Problem(JOINT, d, "relative")
+    p = problem_for(JOINT, d, "relative")
     pred = np.full(n, T_RUN)
     a, b = structure(p, pred).to_dict(), structure(p, pred).to_dict()
     assert a == b and f"subsample of {STRUCTURE_ROWS} of the {n} rows" in a["method"]
@@ -425,7 +446,7 @@ def test_read_measurements_on_a_trace_file_builds_a_trace_problem(tmp_path):
     # derived conditions; compare's JSON says how the trace was reduced. A failure means compare on a
     # trace CSV would treat samples as independent rows.
     path = write_csv(tmp_path / "t.csv", rig(seed=0, cycles=3))
-    p = Problem(JOINT, read_measurements(path, JOINT))
+    p = problem_for(JOINT, read_measurements(path, JOINT))
     assert isinstance(p, TraceProblem) and {"angle_deg", "rotation_deg", "speed_deg_s", "direction"} <= set(p.columns)
     r = compare(p)
     assert r["trace"]["bins"] == p.bins.n and "not independent rows" in r["trace"]["reduction"]

@@ -108,7 +108,8 @@ def _problem(config, data, plugin, error_model, sigma=None, sets=None, delimiter
              exclude=None, drop_blocks=False, resolution=None, replicate_tol=None,
              max_columns: int = MAX_OTHER_COLUMNS):
     from ..fitting.noise import declared_from_text
-    from ..fitting.problem import ERROR_MODELS, Problem
+    from ..fitting.factory import problem_for
+    from ..fitting.problem import ERROR_MODELS
     from ..io.measurements import read_measurements
     if error_model not in ERROR_MODELS:
         raise typer.BadParameter(f"{error_model!r}: choose one of {', '.join(ERROR_MODELS)}", param_hint="--error-model")
@@ -129,7 +130,7 @@ def _problem(config, data, plugin, error_model, sigma=None, sets=None, delimiter
     d.drop_repeated_blocks, d.resolution_Nm, d.replicate_tol = drop_blocks, resolution, _parse_tol(replicate_tol)
     for n in d.notes:
         warn(f"{data}: {n}")
-    prob = Problem(joint, d, error_model, declared)
+    prob = problem_for(joint, d, error_model, declared)
     prob.max_other_columns = max_columns  # read by fitting.compare.structure (fitting.screen)
     for n in prob.notes:
         warn(f"{data}: {n}")

@@ -491,7 +491,7 @@ def _band_verdict(problem: Problem, pred: np.ndarray, band: dict[str, Any]) -> s
                        "keep each tolerance inside its input's valid range.")
     inside = band["rows_inside_worst_case"] == band["n"]
     singles = [k for k, ok in band["inside_single"].items() if ok]
-    what = "steady bins" if problem.trace is not None else "rows"
+    what = problem.unit_of_rows()
     counts = (f"{band['rows_inside_worst_case']} of {band['n']} {what} lie inside the worst-case band, "
               f"{band['rows_inside_rss']} inside the RSS band. ")
     if band["rows_inside_only_because_unbounded"]:

@@ -75,7 +75,7 @@ def candidates_for(problem: Problem, registry: dict[str, Effect] | None = None) 
     for eff in registry.values():
         if eff.name in on:
             continue
-        if eff.fixed_sign and eff.source == "built-in" and problem.data.trace is None and "seal_drag" in registry:
+        if eff.fixed_sign and eff.source == "built-in" and not problem.signed_torque and "seal_drag" in registry:
             skipped.append({"effect": eff.name, "reason": "a fixed-sign torque on a table of magnitudes (no "
                             "direction of motion) is a constant drag: tested as seal_drag"})
             continue
@@ -362,10 +362,10 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
         verdict["model_mismatch"] = mismatch["factor"]
     label = " + ".join([verdict["effect"], *verdict.get("also", [])]) if verdict.get("effect") else \
         "the model as configured"
-    proposals = not_searched("a unit slip is suspected" if hint else "not for rig traces" if problem.trace is not None
+    proposals = not_searched("a unit slip is suspected" if hint else "not for rig traces" if not problem.searches_terms
                              else "the library answer leaves no significant structure and no misfit beyond the noise",
                              label)
-    if not hint and problem.trace is None and needs_search(problem, final, structure(problem, final.predicted, final.k)):
+    if not hint and problem.searches_terms and needs_search(problem, final, structure(problem, final.predicted, final.k)):
         proposals = propose(problem, refit_existing, final, label, null, c_hat, registry)
         verdict["message"] += proposal_sentence(proposals)
     if retune is not None:  # the values of the model the verdict rests on (with the named effect, if any)

@@ -26,7 +26,7 @@ from ..spec import FREE_INPUTS, INPUTS
 from ..effects import Effect, EffectSetting, free_input_effect
 from ..errors import FitError
 from .noise import Fitness
-from .problem import Problem
+from .problem import WARM_START_ROWS, WARM_START_SUBSAMPLE, Problem
 
 
 @dataclass
@@ -87,31 +87,15 @@ def free_input_candidates(problem: Problem, keys: Sequence[str] | None = None) -
     return out
 
 
-#: Above this many rows a fit first runs on a seeded subsample of WARM_START_SUBSAMPLE rows and starts
-#: the full fit from its answer: the same least-squares problem and optimum, in fewer full evaluations.
-WARM_START_ROWS = 2 ** 17
-WARM_START_SUBSAMPLE = 2 ** 15
-
-
 def _subproblem(problem: Problem) -> Problem | None:
     """A smaller problem with the same error model, whose optimum is near this one's (kept on the problem), or None.
 
-    A large table: a seeded subsample of its rows. A long trace: a window of whole strokes
+    A large table: a seeded subsample of its rows (:meth:`~bearingtrade.fitting.problem.Problem.warm_start_problem`).
+    A long trace: a window of whole strokes
     (:meth:`~bearingtrade.fitting.rig.problem.TraceProblem.warm_start_problem`), since its bins share the
     Dahl state along the path and cannot be drawn at random.
     """
-    if problem.trace is not None:
-        return problem.warm_start_problem()
-    if problem.n <= WARM_START_ROWS:
-        return None
-    sub = getattr(problem, "_warm_start_problem", None)
-    if sub is None:
-        idx = np.sort(np.random.default_rng(0).choice(problem.n, WARM_START_SUBSAMPLE, replace=False))
-        keep = np.zeros(problem.data.n, dtype=bool)
-        keep[problem.rows[idx]] = True
-        sub = Problem(problem.joint, problem.data, problem.error_model, problem.declared, keep)
-        problem._warm_start_problem = sub
-    return sub
+    return problem.warm_start_problem(WARM_START_ROWS, WARM_START_SUBSAMPLE)
 
 
 def _start(value: float, lo: float, hi: float, scale: float) -> float:
@@ -238,26 +222,11 @@ def fit(problem: Problem, free: Sequence[Effect | EffectSetting], fixed: Sequenc
 def cv_groups(problem: Problem) -> tuple[np.ndarray, str]:
     """Groups for leave-one-group-out cross-validation, and how they were formed.
 
-    The levels of the varying column with the most levels between 3 and 12 (a test programme's
-    preloads, temperatures ...); otherwise 10 contiguous blocks along the first varying column;
-    otherwise leave-one-out. A trace's bins: contiguous blocks of strokes (time).
+    A table's: the levels of the varying column with the most levels between 3 and 12, else 10 contiguous
+    blocks, else leave-one-out (:meth:`~bearingtrade.fitting.problem.Problem.cv_groups`). A trace's bins:
+    contiguous blocks of strokes (time).
     """
-    if problem.trace is not None:
-        return problem.cv_groups()
-    varying = {c: v for c, v in problem.columns.items() if np.unique(v).size >= 2}
-    levels = {c: np.unique(v).size for c, v in varying.items()}
-    fit_for = [c for c, nl in levels.items() if 3 <= nl <= 12]
-    if fit_for:
-        col = max(fit_for, key=lambda c: (levels[c], c))
-        _, g = np.unique(varying[col], return_inverse=True)
-        return np.asarray(g).reshape(-1), f"the {levels[col]} levels of {col}"
-    if varying and problem.n >= 10:
-        col = next(iter(varying))
-        order = np.argsort(varying[col], kind="stable")
-        g = np.empty(problem.n, dtype=int)
-        g[order] = np.arange(problem.n) * 10 // problem.n
-        return g, f"10 contiguous blocks of {col}"
-    return np.arange(problem.n), "leave-one-out"
+    return problem.cv_groups()
 
 
 def cross_validated_rmse(problem: Problem, result: FitResult, groups: np.ndarray) -> float | None:

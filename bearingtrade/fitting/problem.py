@@ -48,6 +48,10 @@ from .noise import NoiseFloor
 ERROR_MODELS = ("auto", "sigma", "relative", "absolute", "angle", "stroke")
 #: Relative residual floor: below it, fits are "exact" (1 ppm).
 RESIDUAL_FLOOR = 1e-6
+#: Above this many rows a fit first runs on a seeded subsample of WARM_START_SUBSAMPLE rows and starts
+#: the full fit from its answer: the same least-squares problem and optimum, in fewer full evaluations.
+WARM_START_ROWS = 2 ** 17
+WARM_START_SUBSAMPLE = 2 ** 15
 
 
 def fallback_notes(effects, conditions, source: str) -> list[str]:
@@ -88,18 +92,24 @@ class Problem:
     steady_rows = None
     #: text label columns by name (a table's; a trace has none)
     labels: dict = {}
+    #: the rows are a rig trace's bin means (:class:`~bearingtrade.fitting.rig.problem.TraceProblem`)
+    is_trace = False
+    #: the torque is signed by the direction of motion (a trace's); a table holds magnitudes
+    signed_torque = False
+    #: diagnose may search the grammar for a term the library misses (not on a trace's bin means)
+    searches_terms = True
 
-    def __new__(cls, joint=None, data=None, *args, **kwargs):
-        # a trace is reduced to bin means and compared along its path: the same calls, another problem
-        if cls is Problem and getattr(data, "trace", None) is not None:
-            from .rig.problem import TraceProblem
-            cls = TraceProblem
-        return super().__new__(cls)
+    def unit_of_rows(self) -> str:
+        """What one row of this problem is, in the words of a report: "rows" (a table's)."""
+        return "rows"
 
     def __init__(self, joint, data, error_model: str = "auto", declared: DeclaredNoise | None = None,
                  keep: np.ndarray | None = None, keep_reason: str = "left out (outlier of the robust fit)"):
         if error_model not in ERROR_MODELS:
             raise DataError(f"unknown error model {error_model!r}; choose one of {', '.join(ERROR_MODELS)}")
+        if getattr(data, "trace", None) is not None:
+            raise DataError(f"{data.path}: a rig trace is compared as bin means along its path, not as a table: "
+                            f"build its problem with bearingtrade.fitting.factory.problem_for(joint, data)")
         declared = declared if declared is not None else getattr(joint, "measurement", None)
         self.declared_resolution = float(getattr(declared, "resolution_Nm", 0.0) or 0.0) if declared else 0.0
         if not self.declared_resolution:
@@ -125,7 +135,7 @@ class Problem:
         lines_all = np.asarray(data.lines)
         #: (first line, last line, first line of the earlier block it repeats, rows) of the blocks that
         #: repeat an earlier block exactly and would hardly do so by chance (COPY_CHANCE)
-        self.repeated_blocks = self._copied_blocks(all_columns, grouping, y_all, lines_all) if data.trace is None else []
+        self.repeated_blocks = self._copied_blocks(all_columns, grouping, y_all, lines_all)
         reasons: dict[int, str] = {}
         for line, why in (getattr(data, "exclude", {}) or {}).items():
             reasons[int(line)] = why
@@ -363,7 +373,7 @@ class Problem:
             return float(given), "--resolution"
         if self.declared_resolution:
             return self.declared_resolution, "declared in [measurement]"
-        if self.breakaway or self.data.trace is not None:
+        if self.breakaway or self.is_trace:
             return None, None  # angles are read in degrees; a trace's steps are the encoder's (see loop)
         factor = 1.0
         if self.data.measured_column == "torque_ozin":
@@ -384,6 +394,46 @@ class Problem:
         for key in self.label_indicators:
             out.add_label_indicator(key)
         return out
+
+    def warm_start_problem(self, min_rows: int = WARM_START_ROWS,
+                           subsample: int = WARM_START_SUBSAMPLE) -> "Problem | None":
+        """A seeded subsample of ``subsample`` rows of a table of more than ``min_rows`` (kept), else None.
+
+        ``fit`` starts the full least squares from its answer on it: the same error model, problem and
+        optimum, in fewer full evaluations.
+        """
+        if self.n <= min_rows:
+            return None
+        sub = getattr(self, "_warm_start_problem", None)
+        if sub is None:
+            idx = np.sort(np.random.default_rng(0).choice(self.n, subsample, replace=False))
+            keep = np.zeros(self.data.n, dtype=bool)
+            keep[self.rows[idx]] = True
+            sub = Problem(self.joint, self.data, self.error_model, self.declared, keep)
+            self._warm_start_problem = sub
+        return sub
+
+    def cv_groups(self) -> tuple[np.ndarray, str]:
+        """Groups for leave-one-group-out cross-validation, and how they were formed.
+
+        The levels of the varying column with the most levels between 3 and 12 (a test programme's
+        preloads, temperatures ...); otherwise 10 contiguous blocks along the first varying column;
+        otherwise leave-one-out.
+        """
+        varying = {c: v for c, v in self.columns.items() if np.unique(v).size >= 2}
+        levels = {c: np.unique(v).size for c, v in varying.items()}
+        fit_for = [c for c, nl in levels.items() if 3 <= nl <= 12]
+        if fit_for:
+            col = max(fit_for, key=lambda c: (levels[c], c))
+            _, g = np.unique(varying[col], return_inverse=True)
+            return np.asarray(g).reshape(-1), f"the {levels[col]} levels of {col}"
+        if varying and self.n >= 10:
+            col = next(iter(varying))
+            order = np.argsort(varying[col], kind="stable")
+            g = np.empty(self.n, dtype=int)
+            g[order] = np.arange(self.n) * 10 // self.n
+            return g, f"10 contiguous blocks of {col}"
+        return np.arange(self.n), "leave-one-out"
 
     # ------------------------------------------------------------------ model and scores
 

@@ -121,7 +121,7 @@ def propose(problem: Problem, refit_existing, final: FitResult, final_label: str
     Returns ``{"searched", "reason", "library_answer", "library_held_out_rmse_Nm", "tried", "proposals"}``.
     """
     out = not_searched("", final_label)
-    if problem.trace is not None:
+    if not problem.searches_terms:
         out["reason"] = "not for rig traces (bin means along a path)"
         return out
     if problem.n < MIN_ROWS:

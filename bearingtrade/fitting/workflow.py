@@ -165,7 +165,7 @@ def resolution_bounds(problem: Problem, res: FitResult) -> dict[str, dict[str, A
     """
     from ..effects import EffectSetting
     from .rig.dahl_fit import angle_resolution_deg, rest_slope_resolution
-    if problem.trace is None or not any(e == "dahl" and p == "rest_slope_Nm_per_rad" for e, p in res.fitted):
+    if not problem.is_trace or not any(e == "dahl" and p == "rest_slope_Nm_per_rad" for e, p in res.fitted):
         return {}
     kin = problem.kin
     sigma = float(res.params()["dahl"]["rest_slope_Nm_per_rad"])

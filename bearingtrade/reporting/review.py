@@ -160,11 +160,11 @@ def build_review(joint: Joint, *, data: Path | None = None, trace: Path | None =
 
 def _problem(joint: Joint, data: Path, sigma: str | None):
     from ..fitting.noise import declared_from_text
-    from ..fitting.problem import Problem
+    from ..fitting.factory import problem_for
     from ..io.measurements import read_measurements
     declared = declared_from_text(sigma) if sigma is not None else None
     d = read_measurements(data, joint)
-    return Problem(joint, d, "auto", declared)
+    return problem_for(joint, d, "auto", declared)
 
 
 # ----------------------------------------------------------------------------- 1. headline

@@ -184,11 +184,20 @@ WARM_START_STROKES = 4
 class TraceProblem(Problem):
     """A :class:`~bearingtrade.fitting.problem.Problem` on a trace's bin means (see the module docstring).
 
-    Built by ``Problem(joint, data, ...)`` whenever ``data.trace`` is set, so compare, diagnose and fit
-    need no other call. ``keep`` masks bins (robust fits drop outlier bins). ``window``, a range of strokes
+    Built by :func:`bearingtrade.fitting.factory.problem_for` whenever ``data.trace`` is set, so compare,
+    diagnose and fit need no other call. ``keep`` masks bins (robust fits drop outlier bins). ``window``, a range of strokes
     ``(first, stop)``, evaluates the model on those strokes only, from rest at the first one's start, and
     keeps only the bins of the strokes after it (the warm start of a fit on a long trace).
     """
+
+    is_trace = True
+    signed_torque = True
+    #: the grammar search needs independent rows; bin means along a path are not
+    searches_terms = False
+
+    def unit_of_rows(self) -> str:
+        """What one row of this problem is, in the words of a report: "steady bins"."""
+        return "steady bins"
 
     def __init__(self, joint, data, error_model: str = "auto", declared=None, keep: np.ndarray | None = None,
                  window: tuple[int, int] | None = None):
@@ -425,14 +434,15 @@ class TraceProblem(Problem):
         keep[self.rows[np.asarray(index, dtype=int)]] = False
         return TraceProblem(self.joint, self.data, self._requested_error_model, self.declared, keep, self._window)
 
-    def warm_start_problem(self) -> "TraceProblem | None":
+    def warm_start_problem(self, *_table_sizes) -> "TraceProblem | None":
         """The same problem on a window of whole strokes in the middle of a long trace (kept), or None.
 
         Above :data:`WARM_START_SAMPLES` samples: about 1/:data:`WARM_START_FRACTION` of them, in whole
         strokes, plus the stroke before, from whose start the model runs from rest (its own bins are left
         out, as the samples before a trace's first reversal are); the same error model and bins. ``fit``
         starts the full least squares from the answer on it: the same problem and optimum, fewer full
-        evaluations. None for a short trace, a window already, or too few strokes.
+        evaluations. None for a short trace, a window already, or too few strokes. (The row counts a table's
+        subsample takes do not apply: the window is set by :data:`WARM_START_SAMPLES`.)
         """
         kin = self.kin
         if self._window is not None or kin.n <= WARM_START_SAMPLES:
