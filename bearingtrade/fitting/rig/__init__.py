@@ -8,7 +8,8 @@
   is resolved;
 * :mod:`~bearingtrade.fitting.rig.synthetic`: synthetic traces with their truth;
 * :mod:`~bearingtrade.fitting.rig.problem`: :class:`TraceProblem`, compare, diagnose and fit on a trace's bin
-  means (built by :func:`bearingtrade.fitting.factory.problem_for`).
+  means (built by :func:`bearingtrade.fitting.factory.problem_for`). Its names are loaded on first use
+  (PEP 562): it needs the model and the effects, which reading a trace (:mod:`bearingtrade.io.traces`) does not.
 """
 
 from .dahl_fit import RESOLVED_DELTA_CHI2, DahlFit, angle_resolution_deg, fit_dahl, rest_slope_resolution
@@ -18,8 +19,20 @@ from .kinematics import (
     reversal_threshold_deg, stroke_path, turning_points,
 )
 from .loops import NOISE_WINDOW, LoopStats, loop_statistics, loop_table, ripple_spectrum
-from .problem import BIN_SAMPLES, TraceBins, TracePrediction, TraceProblem, trace_bins
 from .synthetic import SyntheticTrace, angle_history, synthetic_from_angle, synthetic_trace
+
+_FROM_PROBLEM = ("BIN_SAMPLES", "TraceBins", "TracePrediction", "TraceProblem", "trace_bins")
+
+
+def __getattr__(name: str):
+    if name in _FROM_PROBLEM:
+        from . import problem
+        return getattr(problem, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_FROM_PROBLEM))
 
 __all__ = [
     "BIN_SAMPLES", "NOISE_FACTOR", "NOISE_WINDOW", "RESOLVED_DELTA_CHI2", "SPEED_WINDOW_SAMPLES", "STEP_FACTOR",
