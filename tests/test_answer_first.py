@@ -175,7 +175,17 @@ def test_bic_sign_agrees_between_table_verdict_json_and_plot(monkeypatch, tmp_pa
     row = next(x for x in out.splitlines() if x.startswith(f"│ {best['effect']} "))
     assert f"{gain:+.1f}" in row                 # the table's column "BIC improvement" has the same sign
     assert "BIC vs none" not in out
-    assert f"BIC better by {gain:.1f}" in d["verdict"]["message"]
+    v = d["verdict"]
+    if v.get("pair"):  # the verdict rests on a pair: its gains, said with the same sign as the tables
+        pair = next(p for p in d["pairs"] if p["effects"] == v["pair"])
+        assert f"better by {-pair['bic_vs_best_single']:.1f} than with the best single one" in v["message"]
+        assert f"by {-pair['bic_vs_none']:.1f} than adding nothing" in v["message"]
+        prow = next(x for x in out.splitlines() if x.startswith(f"│ {' + '.join(pair['effects'])[:20]}"))
+        assert f"{-pair['bic_vs_best_single']:+.1f}" in prow and pair["bic_vs_best_single"] < 0
+        assert f"BIC improvement {-pair['bic_vs_best_single']:+.1f} over {best['effect']} alone" in \
+            " ".join(out.split())
+    else:
+        assert f"BIC better by {gain:.1f}" in v["message"]
     # the plot's bars are the same improvements (higher = better)
     import matplotlib.axes
     seen = {}

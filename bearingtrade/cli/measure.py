@@ -357,6 +357,10 @@ def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: P
                                         f"{max(0.0, 100 * best['explained_share']):.0f} %, {_bic_gain(best)}"))
     else:
         items.append(("without a new effect", f"RMSE {sig(r['baseline_rmse_Nm'])} N*m"))
+    pair = next((pr for pr in r.get("pairs") or [] if pr["effects"] == v.get("pair")), None)
+    if pair is not None:  # the verdict rests on a pair: its figures, on the same BIC scale as the single effects
+        items.append(("best pair", f"{' + '.join(pair['effects'])}: RMSE {sig(pair['rmse_Nm'])} N*m, BIC "
+                                   f"improvement {_signed(-pair['bic_vs_best_single'])} over {best['effect']} alone"))
     items += _data_items(r)
     headline(con, _title(r, "which effect is missing?"), items)
     _print_preamble(con, r)
@@ -373,15 +377,16 @@ def diagnose(config: ConfigReq, data: DataArg, json_out: JsonOpt = False, png: P
          + ([Column("fitted parameters +/- standard error", numeric=False), Column("lack of fit p"),
              Column("CV RMSE", "N*m")] if detail else []), rows)
     if r.get("pairs"):
-        show(con, "Best pairs (the same BIC scale; delta BIC against the best single effect)",
+        show(con, "Best pairs (the same BIC scale; improvement over the best single effect: higher = better)",
              [Column("effects", numeric=False, key=True), Column("fitted parameters +/- standard error", numeric=False),
-              Column("RMSE, unweighted", "N*m"), Column("delta BIC"), Column("lack of fit p")],
+              Column("RMSE, unweighted", "N*m"), Column("BIC improvement"), Column("lack of fit p")],
              [[" + ".join(pr["effects"]),
                "; ".join(_param_text(pr["params"][e], pr["stderr"][e]) for e in pr["effects"]),
-               sig(pr["rmse_Nm"]), f"{pr['bic_vs_best_single']:+.1f}", fmt_p(pr["fitness"]["p_value"])]
+               sig(pr["rmse_Nm"]), _signed(-pr["bic_vs_best_single"]), fmt_p(pr["fitness"]["p_value"])]
               for pr in r["pairs"][:3]])
+    named = {v.get("effect"), *v.get("also", [])}  # by default the notes of the effects the verdict names
     for c in r["candidates"]:
-        for note in c.get("plausibility", []):
+        for note in c.get("plausibility", []) if detail or c["effect"] in named else []:
             say(con, f"plausibility ({c['effect']}): {note['message']}", "yellow")
     _print_proposals(con, r["proposals"])
     _said_plugin(con, r, config, data)
