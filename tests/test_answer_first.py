@@ -180,7 +180,7 @@ def test_bic_sign_agrees_between_table_verdict_json_and_plot(monkeypatch, tmp_pa
         pair = next(p for p in d["pairs"] if p["effects"] == v["pair"])
         assert f"better by {-pair['bic_vs_best_single']:.1f} than with the best single one" in v["message"]
         assert f"by {-pair['bic_vs_none']:.1f} than adding nothing" in v["message"]
-        prow = next(x for x in out.splitlines() if x.startswith(f"│ {' + '.join(pair['effects'])[:20]}"))
+        prow = next(x for x in out.splitlines() if x.startswith(f"│ {pair['effects'][0]} +"))
         assert f"{-pair['bic_vs_best_single']:+.1f}" in prow and pair["bic_vs_best_single"] < 0
         assert f"BIC improvement {-pair['bic_vs_best_single']:+.1f} over {best['effect']} alone" in \
             " ".join(out.split())

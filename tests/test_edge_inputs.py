@@ -421,8 +421,9 @@ def test_closed_pipe_exits_141_quietly_in_table_and_json_mode(cmd, json_out):
 
 
 def test_head_dash_1_on_a_table_gives_141():
-    # as a user types it: bearingtrade sweep-preload | head -1 (the reader leaves after one line)
-    proc = subprocess.run(f"{sys.executable} -m bearingtrade sweep-preload --steps 4000 | head -1; "
+    # as a user types it: bearingtrade sweep-preload | head -1 (the reader leaves after one line); --detail
+    # prints the 4000-row table (~700 kB, far beyond a pipe's buffer), so the writer meets the closed pipe
+    proc = subprocess.run(f"{sys.executable} -m bearingtrade sweep-preload --steps 4000 --detail | head -1; "
                           f"echo \"status=${{PIPESTATUS[0]}}\"", shell=True, executable="/bin/bash",
                           capture_output=True, timeout=600)
     assert b"status=141" in proc.stdout, proc.stdout[-300:] + proc.stderr[-300:]

@@ -35,9 +35,11 @@ def test_rig_offset_is_a_fixed_sign_builtin_and_plugins_can_declare_it():
     def unbalance(ctx, moment_Nm):
         return np.full(np.shape(ctx.inputs["axial_preload_N"]), moment_Nm)
     assert unbalance.fixed_sign
+    def shifted_preload(ctx, f):
+        return {"axial_preload_N": ctx.inputs["axial_preload_N"]}
     with pytest.raises(PluginError, match="torque effects only"):
         effect(kind="input", fixed_sign=True, physics="x", formula="x", changes=("axial_preload_N",),
-               params={"f": Param(0.0, "-")})(lambda ctx, f: {"axial_preload_N": ctx.inputs["axial_preload_N"]})
+               params={"f": Param(0.0, "-")})(shifted_preload)
 
 
 @pytest.mark.parametrize("seed", range(4))

@@ -161,6 +161,9 @@ def _print_preamble(con, r) -> None:
         say(con, f"rows: {r['rows_in_file']} in the file, {len(r['excluded'])} left out ({shown}{more}), n = {r['n']}")
     for f in r["noise"]["findings"]:
         say(con, f"noise floor: {f}", "yellow")
+    for s in (r.get("structure") or r.get("structure_after") or {}).get("skipped", []):
+        if s["test"] == "screen":  # a wide file: which columns the structure tests left out
+            say(con, f"note: {s['reason']}", "yellow")
     if r.get("unit_hint"):
         say(con, f"units? {r['unit_hint']['message']}.", "bold red")
     elif r.get("model_mismatch"):
@@ -175,9 +178,6 @@ def _print_context(con, r) -> None:
 
 
 def _print_structure(con, struct, title="Residual structure", sentences_too: bool = True) -> None:
-    for s in (struct or {}).get("skipped", []):
-        if s["test"] == "screen":
-            say(con, f"note: {s['reason']}", "yellow")
     if not struct or not struct["findings"]:
         return
     from ..fitting.noise import fmt_p

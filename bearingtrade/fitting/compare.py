@@ -218,7 +218,14 @@ def agreement(problem: Problem, fitness, struct, outliers, unit_hint, rms_pct, r
         return {"kind": "untested", "message": f"The noise floor ({problem.floor.text}) allows no goodness-of-fit "
                                                f"test here: {fitness.text}. The model leaves {misfit}."}
     clause = structure_clause(struct)
-    if not parts and not struct.findings:
+    # with replicates the pure-error lack-of-fit test compares every setting's mean with the model: it is the
+    # omnibus test of structure across settings, so a strong pass may stand alone where the pattern tests
+    # could not run (few settings, or replicates collapsed to their means); the clause says so
+    omnibus = problem.floor.pure is not None and fitness.passes is True and not fitness.weak
+    if not parts and not struct.findings and omnibus:
+        clause = (f"{clause}; the lack-of-fit test across the settings, against their replicates, is the "
+                  f"structure test here")
+    if not parts and not struct.findings and not omnibus:
         return {"kind": "not_detected",
                 "message": f"No misfit is detected ({problem.floor.source}: {fitness.text}, at alpha = "
                            f"{LACK_OF_FIT_ALPHA:g}), but {clause}, so it cannot be said that the model agrees "

@@ -18,6 +18,7 @@ written in the shortest form that reads back to the same float (as Python's ``re
 
 from __future__ import annotations
 
+import re
 from typing import IO, Any
 
 import numpy as np
@@ -39,11 +40,45 @@ def _default(obj: Any) -> Any:
     raise TypeError(f"cannot be written as JSON: {type(obj).__name__}")
 
 
+_SURROGATE = re.compile("[\ud800-\udfff]")
+
+
+def _surrogate_escape(m: re.Match) -> str:
+    o = ord(m.group())
+    return f"\\x{o - 0xDC00:02x}" if 0xDC80 <= o <= 0xDCFF else f"\\u{o:04x}"
+
+
+def json_text(s: str) -> str:
+    r"""``s`` without lone surrogates, which strict JSON parsers refuse: each is written as the tables show it.
+
+    A file name that is not valid UTF-8 (a Latin-1 ``\xe9`` under ``LANG=C``) reaches Python as
+    ``'\udce9'`` (os.fsdecode's surrogateescape); it becomes the four characters ``\xe9``, the
+    original byte, as in the table. Any other lone surrogate becomes ``\uXXXX`` spelled out.
+    """
+    return _SURROGATE.sub(_surrogate_escape, s) if _SURROGATE.search(s) else s
+
+
+def _without_surrogates(obj: Any) -> Any:
+    """A copy of ``obj`` whose texts (values and keys) pass :func:`json_text`; arrays are kept as they are."""
+    if isinstance(obj, str):
+        return json_text(obj)
+    if isinstance(obj, dict):
+        return {json_text(k) if isinstance(k, str) else k: _without_surrogates(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_without_surrogates(v) for v in obj]
+    return obj
+
+
 def dumps(obj: Any, indent: bool = True) -> bytes:
-    """``obj`` as JSON bytes (strict: non-finite numbers are null)."""
+    """``obj`` as JSON bytes (strict: non-finite numbers are null; lone surrogates spelled out)."""
     import orjson
     opt = orjson.OPT_SERIALIZE_NUMPY | orjson.OPT_NON_STR_KEYS | (orjson.OPT_INDENT_2 if indent else 0)
-    return orjson.dumps(obj, default=_default, option=opt)
+    try:
+        return orjson.dumps(obj, default=_default, option=opt)
+    except orjson.JSONEncodeError as e:  # orjson refuses lone surrogates (a non-UTF-8 file name): escape, retry
+        if "surrogates" not in str(e):
+            raise
+        return orjson.dumps(_without_surrogates(obj), default=_default, option=opt)
 
 
 def _large(obj: Any) -> bool:

@@ -6,7 +6,6 @@ Nothing here imports typer or rich; every figure is SI with oz-in added at this 
 from __future__ import annotations
 
 import math
-import re
 from typing import Any, Sequence
 
 import numpy as np
@@ -19,29 +18,13 @@ from ..model.checks import lost_preload_warning, preload_lost
 from ..spec import INPUTS, breakaway_angle_error, implausible_warnings
 from ..studies import constrained, sweeps
 from ..units import NM_PER_OZIN
+from ..io.json_out import json_text
 from . import design as design_rep
 
 ANGLE_OBJECTIVE = ("nondimensional torque T/(n_b P r_b) with P = F_a/(Z sin beta), at fixed axial preload "
                    "(paper Fig. 10). Dimensional torque at fixed preload falls monotonically with beta "
                    "(the ball load falls as 1/sin beta), so it has no interior optimum.")
 
-
-_SURROGATE = re.compile("[\ud800-\udfff]")
-
-
-def _surrogate_escape(m: re.Match) -> str:
-    o = ord(m.group())
-    return f"\\x{o - 0xDC00:02x}" if 0xDC80 <= o <= 0xDCFF else f"\\u{o:04x}"
-
-
-def json_text(s: str) -> str:
-    r"""``s`` without lone surrogates, which strict JSON parsers refuse: each is written as the tables show it.
-
-    A file name that is not valid UTF-8 (a Latin-1 ``\xe9`` under ``LANG=C``) reaches Python as
-    ``'\udce9'`` (os.fsdecode's surrogateescape); it becomes the four characters ``\xe9``, the
-    original byte, as in the table. Any other lone surrogate becomes ``\uXXXX`` spelled out.
-    """
-    return _SURROGATE.sub(_surrogate_escape, s) if _SURROGATE.search(s) else s
 
 
 def jsonable(obj: Any) -> Any:
