@@ -2,7 +2,7 @@
 
 Layers, lowest first (a module may import its own layer and any lower one):
 
-    0  base        errors, units, spec, files, version
+    0  base        errors, units, spec, files, version, formats
     0  mechanics   pure physics: numpy and scipy only, and nothing else of the project
     1  effects
     2  model
@@ -23,7 +23,7 @@ from pathlib import Path
 import pytest
 
 PKG = Path(__file__).parents[1] / "bearingtrade"
-LAYERS = {"errors": 0, "units": 0, "spec": 0, "files": 0, "version": 0, "mechanics": 0, "effects": 1, "model": 2, "studies": 3,
+LAYERS = {"errors": 0, "units": 0, "spec": 0, "files": 0, "version": 0, "formats": 0, "mechanics": 0, "effects": 1, "model": 2, "studies": 3,
           "fitting": 4, "io": 5, "reporting": 6, "cli": 7}
 STDLIB = set(sys.stdlib_module_names)
 PHYSICS_THIRD_PARTY = {"numpy", "scipy"}

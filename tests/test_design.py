@@ -13,6 +13,7 @@ from numpy.testing import assert_allclose
 from bearingtrade.errors import ConfigError, InputError
 from bearingtrade.io.config import joint_from_dict, joint_to_toml
 from bearingtrade.mechanics import hertz, spin, strip
+import spin_oracle  # tests/spin_oracle.py, on the path by conftest.py
 from bearingtrade.model import design, evaluate, model_warnings, contact_state
 from bearingtrade.spec import TABLE1
 
@@ -35,7 +36,7 @@ def test_table1_torque_with_exact_hertz_through_the_model():
 
 @pytest.mark.parametrize("hertz_model", ["elliptical", "exact"])
 def test_the_models_split_is_the_bisection_split_and_satisfies_eq5(hertz_model):
-    # over a (beta x preload) grid the model's Newton split equals strip.split_spin's bisection of the
+    # over a (beta x preload) grid the model's Newton split equals the bisection oracle (tests/spin_oracle.py) of the
     # same semi-axes (fails if the model uses another split, or another b at one contact) and meets
     # Eq. 5, b_i C_z(eps_i) = b_o C_z(eps_o)
     beta = np.linspace(3, 60, 20)[:, None]
@@ -45,7 +46,7 @@ def test_the_models_split_is_the_bisection_split_and_satisfies_eq5(hertz_model):
     r_ei, r_eo = strip.effective_radii(RB, T1["groove_radius_m"] / RB, b_rad, T1["inner_race_radius_m"],
                                        s.outer_contact_radius_m)
     total = np.sin(b_rad) * (1 / T1["inner_race_radius_m"] + 1 / s.outer_contact_radius_m)
-    ref_i, ref_o = strip.split_spin(total, RB, s.semi_major_axis_m, s.semi_major_axis_outer_m, r_ei, r_eo)
+    ref_i, ref_o = spin_oracle.split_spin(total, RB, s.semi_major_axis_m, s.semi_major_axis_outer_m, r_ei, r_eo)
     assert_allclose(s.epsilon, ref_i, rtol=1e-9)
     assert_allclose(s.epsilon_outer, ref_o, rtol=1e-9)
     cz_i, _ = spin.spin_coefficient_and_slope(s.epsilon)

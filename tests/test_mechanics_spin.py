@@ -1,10 +1,11 @@
-"""Eq. 5 spin split by safeguarded Newton (mechanics.spin) against the bisection of strip.split_spin."""
+"""Eq. 5 spin split by safeguarded Newton (mechanics.spin) against the bisection oracle in tests/spin_oracle.py."""
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
 from bearingtrade.mechanics import strip
 from bearingtrade.mechanics import contact, spin
+import spin_oracle  # tests/spin_oracle.py, on the path by conftest.py
 
 RB, RI, Z = 0.78e-3, 8.9e-3, 24
 E_PRIME = contact.effective_modulus(200e9, 0.3)
@@ -47,7 +48,7 @@ def test_newton_split_equals_the_bisection_over_a_wide_grid(groove, inner, model
     beta = np.linspace(1.0, 89.0, 89)[:, None]
     preload = np.geomspace(1e-3, 1e4, 71)[None, :]
     args = spin_inputs(beta, preload, groove, inner, model)
-    ref_i, ref_o = strip.split_spin(*args)
+    ref_i, ref_o = spin_oracle.split_spin(*args)
     new_i, new_o = spin.split_spin(*args)
     assert np.mean(ref_o >= 0.5) > 0.3 and ref_o.max() > 10  # the grid does reach saturation
     assert_allclose(new_i, ref_i, rtol=1e-9)
@@ -85,7 +86,7 @@ def test_table1_exact_split():
     # Table 1 at 110 N, 15 deg with exact semi-axes: the inner contact (larger b, 138.1 um)
     # takes a bit less spin parameter than the outer (136.0 um); both well below saturation
     eps_i, eps_o = spin.split_spin(*spin_inputs(15.0, 110.0))
-    ref_i, ref_o = strip.split_spin(*spin_inputs(15.0, 110.0))
+    ref_i, ref_o = spin_oracle.split_spin(*spin_inputs(15.0, 110.0))
     assert_allclose([eps_i, eps_o], [ref_i, ref_o], rtol=1e-12)
     assert 0.05 < eps_i < eps_o < 0.5
 

@@ -95,16 +95,16 @@ def test_band_crossing_the_valid_range_is_truncated_and_says_so():
 def test_temperature_range_is_uniform_and_checked():
     # [conditions] temperature_C = [-20, 60]: uniform, nominal 20 degC; a range below absolute
     # zero or reversed is refused.
-    t = D.parse_range("temperature_C", [-20.0, 60.0], D.TEMPERATURE_RANGE_C)
+    t = D.parse_condition_range("temperature_C", [-20.0, 60.0], D.TEMPERATURE_RANGE_C)
     assert t.kind == "uniform" and t.nominal == 20.0 and t.interval(0.0, 1.0) == pytest.approx((-20.0, 60.0))
-    n = D.parse_range("temperature_C", {"dist": "normal", "mean": 20.0, "sd": 5.0}, D.TEMPERATURE_RANGE_C)
+    n = D.parse_condition_range("temperature_C", {"dist": "normal", "mean": 20.0, "sd": 5.0}, D.TEMPERATURE_RANGE_C)
     assert n.mean() == pytest.approx(20.0)
     with pytest.raises(ConfigError, match=r"\[conditions\] temperature_C: low = 60 > high = -20"):
-        D.parse_range("temperature_C", [60.0, -20.0], D.TEMPERATURE_RANGE_C)
+        D.parse_condition_range("temperature_C", [60.0, -20.0], D.TEMPERATURE_RANGE_C)
     with pytest.raises(ConfigError, match="entirely outside"):
-        D.parse_range("temperature_C", [-400.0, -300.0], D.TEMPERATURE_RANGE_C)
+        D.parse_condition_range("temperature_C", [-400.0, -300.0], D.TEMPERATURE_RANGE_C)
     with pytest.raises(ConfigError, match="no nominal value"):
-        D.parse_range("temperature_C", {"dist": "normal", "sd": 5.0}, D.TEMPERATURE_RANGE_C)
+        D.parse_condition_range("temperature_C", {"dist": "normal", "sd": 5.0}, D.TEMPERATURE_RANGE_C)
 
 
 @pytest.mark.parametrize("value, message", [

@@ -307,7 +307,7 @@ def test_temperature_range_and_fitted_effect_parameter_through_the_model():
         ev = evaluate(BASE, effects=[EffectSetting(eff, {"slope_N_per_K": s, "reference_temperature_C": 20.0})],
                       conditions={"temperature_C": d["temperature_C"]})
         return {"torque_Nm": ev.torque_Nm, "preload_N": ev.inputs["axial_preload_N"]}
-    temp = D.parse_range("temperature_C", [-20.0, 60.0], D.TEMPERATURE_RANGE_C)
+    temp = D.parse_condition_range("temperature_C", [-20.0, 60.0], D.TEMPERATURE_RANGE_C)
     y = U.propagate(model, U.sample([temp], 2000, "sobol", 9))
     direct = U.propagate(torque, U.sample([D.uniform("axial_preload_N", 90.0, 130.0, D.input_range("axial_preload_N"))],
                                           2000, "sobol", 9))

@@ -44,6 +44,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import ConfigError
+from ..formats import fmt_p  # noqa: F401  (one p format for every layer; the CLI imports it from here too)
 from ..model.joint import DeclaredNoise
 from ..units import NM_PER_LBFIN, NM_PER_OZIN, torque_magnitude_error
 
@@ -70,15 +71,6 @@ UNIT_NEAR = 1.5
 UNIT_FAR_FROM_ONE = 3.0
 #: Smallest cos(theta) used for breakaway-angle weights (an angle of 90 deg would give zero scatter).
 MIN_COS_BREAKAWAY = math.sin(math.radians(1.0))
-
-
-def fmt_p(p: float | None) -> str:
-    """A p-value for people: 2 significant digits, and '< 1e-300' rather than a bare 0."""
-    if p is None:
-        return "-"
-    if p < 1e-300:
-        return "< 1e-300"
-    return f"{p:.2g}"
 
 
 # ----------------------------------------------------------------------------- declared uncertainty

@@ -992,23 +992,15 @@ def _unit_from_name(name: str) -> str:
     return name.rsplit("_", 1)[-1] if "_" in name else "-"
 
 
-def _fmt_p(p: float) -> str:
-    if p >= 0.001:
-        return f"{p:.2g}" if p < 0.995 else "1"
-    if p <= 0.0:
-        return "< 1e-300"
-    mant, exp = f"{p:.0e}".split("e")
-    return f"{mant}e{int(exp)}"
-
-
 def _fmt(x: float, digits: int = 3) -> str:
     return f"{x:.{digits}g}"
 
 
 def _sentence(f: dict[str, Any], alone: set[str]) -> str:
     """Plain English with the numbers; ``alone`` holds the columns with a significant Kruskal-Wallis test."""
-    test, cols, p = f["test"], f["columns"], _fmt_p(f["p_value"])
-    adj = f" (Holm-adjusted {_fmt_p(f['p_adjusted'])})" if f["p_adjusted"] != f["p_value"] else ""
+    from ..formats import fmt_p
+    test, cols, p = f["test"], f["columns"], fmt_p(f["p_value"])
+    adj = f" (Holm-adjusted {fmt_p(f['p_adjusted'])})" if f["p_adjusted"] != f["p_value"] else ""
     sig = f["significant"]
     if test == "kruskal":
         rho = f.get("spearman_rho")

@@ -82,7 +82,7 @@ def condition_value(key: str, value: Any, where: str = "") -> tuple[float, D.Dis
             raise ConfigError(f"{loc} = {v:g}: outside the valid range {valid.text()}")
         return v, None
     if isinstance(value, list):
-        dist = D.parse_range(key, value, valid, where, "conditions")
+        dist = D.parse_condition_range(key, value, valid, where, "conditions")
         return float(dist.nominal), dataclasses.replace(dist, source=list(value))
     if not isinstance(value, Mapping):
         raise ConfigError(f"{loc} = {value!r}: give a number, a range [low, high] or {{low = ..., high = ...}}, "
@@ -97,7 +97,7 @@ def condition_value(key: str, value: Any, where: str = "") -> tuple[float, D.Dis
                                   f"{{low = ..., high = ...}} (optional nominal), a distribution needs dist")
         if "low" not in value or "high" not in value:
             raise ConfigError(f"{loc}: a range needs low and high")
-        dist = D.parse_range(key, [value["low"], value["high"]], valid, where, "conditions")
+        dist = D.parse_condition_range(key, [value["low"], value["high"]], valid, where, "conditions")
     if "nominal" in value:
         nominal = config_number(f"{loc} nominal", value["nominal"])
         lo, hi = dist.interval(0.0, 1.0)

@@ -1,6 +1,6 @@
 """Eq. 5 spin split between the inner and outer contacts, by safeguarded vectorised Newton.
 
-The same problem and answer as ``strip.split_spin`` (60 bisection steps), in 2-5 Newton steps
+The same problem and answer as the 60-step bisection kept as the test oracle (``tests/spin_oracle.py``), in 2-5 Newton steps
 from the equal split or a saturated-root estimate. Pure numpy; SI units; the spin parameters
 are nondimensional.
 
@@ -111,7 +111,7 @@ def split_spin(total_spin: ArrayLike, ball_radius: ArrayLike, semi_major_inner: 
     contact saturates there, and otherwise the equal split ``s_i = S r_eo/(r_ei + r_eo)``, the
     exact answer for ``b_i = b_o`` (``strip.spin_parameter``) and for linear C_z.
 
-    Same answer as ``strip.split_spin`` wherever the root is unique (measured 7e-14 relative
+    Same answer as the bisection oracle (``tests/spin_oracle.py``) wherever the root is unique (measured 7e-14 relative
     over beta 1-89 deg and preloads 1e-3-1e4 N; tested to 1e-9). When
     ``b_i = b_o`` exactly and both contacts saturate, every split is a root; this function
     returns the equal split, the bisection the left end of the set. The torque is the same

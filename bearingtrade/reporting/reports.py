@@ -17,7 +17,7 @@ from ..model.design import DESIGN_COLUMNS
 from ..model.checks import lost_preload_warning, preload_lost
 from ..spec import INPUTS, breakaway_angle_error, implausible_warnings
 from ..studies import constrained, sweeps
-from ..units import NM_PER_OZIN
+from ..units import NM_PER_OZIN, ozin
 from . import design as design_rep
 
 ANGLE_OBJECTIVE = ("nondimensional torque T/(n_b P r_b) with P = F_a/(Z sin beta), at fixed axial preload "
@@ -41,11 +41,6 @@ def jsonable(obj: Any) -> Any:
     if isinstance(obj, (np.bool_,)):
         return bool(obj)
     return obj
-
-
-def ozin(x):
-    """Torque in oz-in from N*m."""
-    return np.asarray(x) / NM_PER_OZIN
 
 
 def inputs_table(joint: Joint) -> list[dict[str, Any]]:

@@ -17,6 +17,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..errors import ConfigError
+from ..mechanics.friction import breakaway_angle
 from ..model import Joint
 from ..model.checks import lost_preload_warning, preload_lost
 from ..studies import margin as M
@@ -101,7 +102,8 @@ def _angle(ratio: float | None) -> float | None:
     """Breakaway angle [deg] of a gravity ratio T/(r_cg m_j g); None above 1 (no breakaway)."""
     if ratio is None or ratio > 1.0:
         return None
-    return math.degrees(math.asin(max(ratio, 0.0)))
+    # Eq. 41 through mechanics: the ratio is already T / (r_cg m_j g), so a unit capacity
+    return math.degrees(float(breakaway_angle(max(ratio, 0.0), 1.0, 1.0, gravity=1.0)))
 
 
 def breakaway_summary(ratio: np.ndarray, confidence: float = 0.95) -> dict[str, Any]:

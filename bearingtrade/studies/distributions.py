@@ -544,7 +544,7 @@ def parse_distribution(key: str, value: Any, nominal: float | None, valid=None, 
         return _finish(Distribution(key, "uniform", {"low": nominal - h, "high": nominal + h}, nominal, rng, h, value),
                        loc)
     if isinstance(value, list) and section != "uncertainty":
-        return parse_range(key, value, valid, where, section)
+        return parse_condition_range(key, value, valid, where, section)
     if not isinstance(value, Mapping):
         raise ConfigError(f"{loc} = {value!r}: give a percentage like \"10%\", a half-width, or a table like "
                           f"{{dist = \"normal\", sd = \"5%\"}}")
@@ -634,7 +634,7 @@ def parse_distribution(key: str, value: Any, nominal: float | None, valid=None, 
 MAX_SIGMA_LOG = 3.0
 
 
-def parse_range(key: str, value: Any, valid=None, where: str = "", section: str = "conditions") -> Distribution:
+def parse_condition_range(key: str, value: Any, valid=None, where: str = "", section: str = "conditions") -> Distribution:
     """A condition range: ``[low, high]`` (uniform), a number (fixed), or a distribution table.
 
     Parameters
