@@ -17,7 +17,7 @@ from timing import best_of
 
 from bearingtrade import model
 from bearingtrade.io.config import load_joint
-from bearingtrade.mechanics import bearing
+from bearingtrade.mechanics import geometry
 from bearingtrade.model import design
 
 
@@ -74,13 +74,13 @@ def cases() -> list[dict]:
                 "points_per_s": pts / secs_s,
                 "note": "every point its own geometry: 2e6 ellipticity solves"})
 
-    geom = bearing.bearing_geometry(base["ball_radius_m"], base["inner_race_radius_m"], base["balls_per_bearing"],
+    geom = geometry.bearing_geometry(base["ball_radius_m"], base["inner_race_radius_m"], base["balls_per_bearing"],
                                     base["youngs_modulus_Pa"], base["poisson_ratio"],
                                     groove_radius=base["groove_radius_m"])
     free = np.deg2rad(np.linspace(1, 60, n_side))[:, None]
     preload = np.geomspace(1, 1e4, n_side)[None, :]
-    secs_f = best_of(lambda: bearing.operating_contact_angle(geom, free, preload), 2)
-    beta = bearing.operating_contact_angle(geom, np.deg2rad(15.0), np.array([110.0, 440.0]))
+    secs_f = best_of(lambda: geometry.operating_contact_angle(geom, free, preload), 2)
+    beta = geometry.operating_contact_angle(geom, np.deg2rad(15.0), np.array([110.0, 440.0]))
     out.append({"name": "mechanics_free_angle_grid_1e6", "points": pts, "seconds": secs_f,
                 "points_per_s": pts / secs_f, "table1_loaded_angle_deg_110N_440N": np.rad2deg(beta).tolist()})
     return out

@@ -101,8 +101,8 @@ def test_bad_design_input_is_exit_2_naming_the_fix(args, needle):
 
 def test_a_nonconverging_angle_solve_is_exit_2(monkeypatch):
     # the free-angle solve returning no answer (NaN) for a scalar joint: InputError -> exit 2, never a NaN torque
-    from bearingtrade.mechanics import bearing
-    monkeypatch.setattr(bearing, "operating_contact_angle", lambda *a, **k: np.float64(np.nan))
+    from bearingtrade.mechanics import geometry
+    monkeypatch.setattr(geometry, "operating_contact_angle", lambda *a, **k: np.float64(np.nan))
     r = run("torque", HINGE, "--set", "model.contact_angle=free")
     assert r.exit_code == 2 and "did not converge" in r.output
 

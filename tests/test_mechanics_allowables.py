@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from bearingtrade.mechanics import allowables, bearing
+from bearingtrade.mechanics import allowables, geometry
 
-GEOM = bearing.bearing_geometry(0.78e-3, 8.9e-3, 24, 200e9, 0.3, groove_radius=0.86e-3)
+GEOM = geometry.bearing_geometry(0.78e-3, 8.9e-3, 24, 200e9, 0.3, groove_radius=0.86e-3)
 B15 = np.deg2rad(15.0)
 
 
@@ -42,7 +42,7 @@ def test_the_mean_reading_is_consistent_with_the_standards_own_rationale():
 def test_table1_margin_compares_like_with_like():
     # Table 1 at 110 N, 15 deg, exact contact: p0 = 2.201 GPa, mean = 1.467 GPa. Against 440C
     # quiet (2310 MPa, mean): margin +57.4 %; the 95 % use (+4.9 %) is the peak reading.
-    inner, outer = bearing.ball_contacts(GEOM, B15, 110.0 / (24 * np.sin(B15)))
+    inner, outer = geometry.ball_contacts(GEOM, B15, 110.0 / (24 * np.sin(B15)))
     p0 = max(float(inner.peak_pressure_Pa), float(outer.peak_pressure_Pa))
     q = allowables.contact_stress_allowable("440C", "quiet")
     assert_allclose(allowables.contact_stress_margin(p0, q), 2310e6 / (p0 * 2 / 3) - 1, rtol=1e-15)

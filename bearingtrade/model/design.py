@@ -33,13 +33,14 @@ from numpy.typing import ArrayLike
 from .. import spec as spec_mod
 from ..errors import InputError
 from ..mechanics import allowables as allow_mod
-from ..mechanics import bearing as bearing_mod
 from ..mechanics import contact as contact_mod
+from ..mechanics import geometry as geometry_mod
+from ..mechanics import stiffness as stiffness_mod
 from .evaluate import CONTACT_MODEL, ContactState, geometry
 
 #: The contact model of the design checks unless told otherwise.
 DESIGN_CONTACT_MODEL = "exact"
-ARRANGEMENTS = bearing_mod.ARRANGEMENTS
+ARRANGEMENTS = stiffness_mod.ARRANGEMENTS
 GRADES = allow_mod.GRADES
 ALLOWABLE_CONDITIONS = allow_mod.CONDITIONS
 #: ``[limits]`` keys: name -> (meaning, unit).
@@ -325,17 +326,17 @@ def design_state(inputs: Mapping[str, ArrayLike], contact_angle: str = "nominal"
     Notes
     -----
     Rigid rings (Harris & Kotzalas, *Rolling Bearing Analysis*, 2007, ch. 7): the axial state of
-    :func:`bearingtrade.mechanics.bearing.axial_state`, the pair stiffness of
-    :func:`~bearingtrade.mechanics.bearing.pair_stiffness` and the gapping load ``F_a(2 delta_p)``
-    of :func:`~bearingtrade.mechanics.bearing.pair_under_axial_load` (``2^1.5 F_p`` at a fixed angle).
+    :func:`bearingtrade.mechanics.stiffness.axial_state`, the pair stiffness of
+    :func:`~bearingtrade.mechanics.stiffness.pair_stiffness` and the gapping load ``F_a(2 delta_p)``
+    of :func:`~bearingtrade.mechanics.stiffness.pair_under_axial_load` (``2^1.5 F_p`` at a fixed angle).
     The free angle implied by a nominal (operating) angle is the explicit inverse of Harris's
     equilibrium, ``cos(beta_f) = cos(beta) (1 + delta_n/A)`` with ``A = r_gi + r_go - 2 r_b``; when
     that exceeds 1 no unloaded angle gives the nominal one under this preload (``free_angle_exists``
     False, the free angle reported as 0).
     """
-    if contact_angle not in bearing_mod.ANGLE_READINGS:
+    if contact_angle not in geometry_mod.ANGLE_READINGS:
         raise InputError(f"[model] contact_angle = {contact_angle!r}: choose one of "
-                         f"{', '.join(bearing_mod.ANGLE_READINGS)}")
+                         f"{', '.join(geometry_mod.ANGLE_READINGS)}")
     if arrangement not in ARRANGEMENTS:
         raise InputError(f"[bearing] arrangement = {arrangement!r}: choose DB (back-to-back) or DF (face-to-face)")
     values = {k: np.asarray(inputs[k], dtype=float) for k in spec_mod.present_keys(inputs)}
@@ -350,15 +351,15 @@ def design_state(inputs: Mapping[str, ArrayLike], contact_angle: str = "nominal"
     spacing = values.get("bearing_spacing_m")
     mech = CONTACT_MODEL[model]
     with np.errstate(all="ignore"):
-        state = bearing_mod.axial_state(geom, given, fp, contact_angle, mech)
-        stiff = bearing_mod.pair_stiffness(geom, given, fp, 0.0 if spacing is None else spacing, arrangement,
+        state = stiffness_mod.axial_state(geom, given, fp, contact_angle, mech)
+        stiff = stiffness_mod.pair_stiffness(geom, given, fp, 0.0 if spacing is None else spacing, arrangement,
                                            contact_angle, mech)
-        f_gap, _, _ = bearing_mod.axial_load_at_displacement(geom, state.free_contact_angle_rad,
+        f_gap, _, _ = stiffness_mod.axial_load_at_displacement(geom, state.free_contact_angle_rad,
                                                              2.0 * state.axial_displacement_m, contact_angle, mech)
         beta = state.contact_angle_rad
-        inner, outer = bearing_mod.ball_contacts(geom, beta, state.ball_load_N, mech)
+        inner, outer = geometry_mod.ball_contacts(geom, beta, state.ball_load_N, mech)
         if contact_angle == "nominal":
-            cos_free = np.cos(beta) * (1.0 + state.normal_approach_m / bearing_mod.groove_centre_distance(geom))
+            cos_free = np.cos(beta) * (1.0 + state.normal_approach_m / geometry_mod.groove_centre_distance(geom))
             exists = cos_free <= 1.0
             free = np.where(exists, np.arccos(np.minimum(cos_free, 1.0)), 0.0)
         else:
@@ -426,14 +427,14 @@ def launch_check(inputs: Mapping[str, ArrayLike], launch_axial_load: float, cont
 
     Notes
     -----
-    :func:`bearingtrade.mechanics.bearing.launch_contacts` (Harris & Kotzalas 2007, ch. 7, preloaded
+    :func:`bearingtrade.mechanics.stiffness.launch_contacts` (Harris & Kotzalas 2007, ch. 7, preloaded
     pairs): a gapped pair is not an error; the more loaded bearing then carries the launch load
     alone, and the gapping check fails.
     """
     values = {k: np.asarray(inputs[k], dtype=float) for k in spec_mod.present_keys(inputs)}
     geom = geometry(values)
     with np.errstate(all="ignore"):
-        ls = bearing_mod.launch_contacts(geom, np.deg2rad(values["contact_angle_deg"]), values["axial_preload_N"],
+        ls = stiffness_mod.launch_contacts(geom, np.deg2rad(values["contact_angle_deg"]), values["axial_preload_N"],
                                          float(launch_axial_load), contact_angle, CONTACT_MODEL[model])
     p = ls.pair
     return LaunchCheck(external_load_N=float(launch_axial_load), axial_load_1_N=p.axial_load_1_N,

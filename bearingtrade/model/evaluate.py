@@ -33,9 +33,9 @@ from numpy.typing import ArrayLike
 from .. import spec as spec_mod
 from ..effects import EffectContext, EffectSetting, condition_values
 from ..errors import InputError, PluginError
-from ..mechanics import bearing as bearing_mod
 from ..mechanics import contact as contact_mod
 from ..mechanics import friction, strip
+from ..mechanics import geometry as geometry_mod
 from ..mechanics import hertz as hertz_mod
 from ..mechanics import spin as spin_mod
 
@@ -46,7 +46,7 @@ HERTZ_MODELS = ("circular", "elliptical", "exact")
 #: The name of each in :mod:`bearingtrade.mechanics.contact`.
 CONTACT_MODEL = {"circular": "circular", "elliptical": "hamrock-brewe", "exact": "exact"}
 #: How the TOML contact angle is read: the operating angle (the paper's), or the free (unloaded) angle.
-CONTACT_ANGLE_READINGS = bearing_mod.ANGLE_READINGS
+CONTACT_ANGLE_READINGS = geometry_mod.ANGLE_READINGS
 KINEMATICS = strip.KINEMATICS
 
 
@@ -397,8 +397,8 @@ def _call_effect(setting: EffectSetting, ctx: EffectContext):
                           f"{type(exc).__name__} while it was evaluated: {exc}") from None
 
 
-def geometry(inputs: Mapping[str, ArrayLike]) -> bearing_mod.BearingGeometry:
-    """The bearing of the joint as :class:`bearingtrade.mechanics.bearing.BearingGeometry` (inputs already validated).
+def geometry(inputs: Mapping[str, ArrayLike]) -> geometry_mod.BearingGeometry:
+    """The bearing of the joint as :class:`bearingtrade.mechanics.geometry.BearingGeometry` (inputs already validated).
 
     Parameters
     ----------
@@ -412,7 +412,7 @@ def geometry(inputs: Mapping[str, ArrayLike]) -> bearing_mod.BearingGeometry:
         One steel, ``E' = E/(1 - nu^2)`` (Hamrock & Anderson, NASA RP-1105, 1983).
     """
     rgi, rgo, _ = grooves(inputs)
-    return bearing_mod.BearingGeometry(
+    return geometry_mod.BearingGeometry(
         ball_radius_m=np.asarray(inputs["ball_radius_m"], dtype=float),
         inner_contact_radius_m=np.asarray(inputs["inner_race_radius_m"], dtype=float),
         inner_groove_radius_m=rgi, outer_groove_radius_m=rgo,
@@ -437,12 +437,12 @@ def operating_angle_deg(inputs: Mapping[str, ArrayLike]) -> np.ndarray:
     Notes
     -----
     Harris's rigid-ring equilibrium under a thrust load, with the deflection constants of the
-    exact Hertz contacts (:func:`bearingtrade.mechanics.bearing.operating_contact_angle`; Harris &
+    exact Hertz contacts (:func:`bearingtrade.mechanics.geometry.operating_contact_angle`; Harris &
     Kotzalas, *Rolling Bearing Analysis*, 2007, ch. 7). The inner race radius R_i stays fixed.
     """
     free = np.deg2rad(np.asarray(inputs["contact_angle_deg"], dtype=float))
     with np.errstate(all="ignore"):
-        beta = bearing_mod.operating_contact_angle(geometry(inputs), free, inputs["axial_preload_N"], "exact")
+        beta = geometry_mod.operating_contact_angle(geometry(inputs), free, inputs["axial_preload_N"], "exact")
     return np.rad2deg(beta)
 
 
