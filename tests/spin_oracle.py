@@ -19,14 +19,8 @@ def split_spin(total_spin: ArrayLike, ball_radius: ArrayLike, semi_major_inner: 
 
     Parameters
     ----------
-    total_spin : array_like
-        ``sin(beta)(1/R_i + 1/R_o)``, the spin between the races per unit surface speed [1/m].
-    ball_radius : array_like
-        r_b [m].
-    semi_major_inner, semi_major_outer : array_like
-        b_i, b_o [m].
-    effective_radius_inner, effective_radius_outer : array_like
-        r_ei, r_eo [m] (:func:`effective_radii`).
+    total_spin, ball_radius, semi_major_inner, semi_major_outer, effective_radius_inner, effective_radius_outer
+        As for :func:`bearingtrade.mechanics.spin.split_spin` [1/m, m, m, m, m, m].
     iterations : int
         Bisection steps [-].
 

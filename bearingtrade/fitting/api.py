@@ -88,6 +88,16 @@ def _param_lines(params: dict, stderr: dict, units: dict | None = None, at_bound
     return out
 
 
+def _item(*keys: str, doc: str) -> property:
+    """A read-only attribute that is one entry of the report dict (``self.data[k1][k2]...``)."""
+    def get(self):
+        out = self.data
+        for k in keys:
+            out = out[k]
+        return out
+    return property(get, doc=doc)
+
+
 @dataclass
 class Result:
     """What a call returned: the report dict (the ``--json`` of the CLI) and a plain-text report.
@@ -107,10 +117,7 @@ class Result:
         """The whole report (the same keys and numbers as the CLI's ``--json``)."""
         return self.data
 
-    @property
-    def noise(self) -> str:
-        """The noise floor the tests judge against, in words (source and level)."""
-        return self.data["noise"]["text"]
+    noise = _item("noise", "text", doc="The noise floor the tests judge against, in words (source and level).")
 
     @property
     def notes(self) -> list[str]:
@@ -136,15 +143,10 @@ class Result:
 class Comparison(Result):
     """The model against the data as they stand: errors, goodness of fit against the noise, agreement."""
 
-    @property
-    def rmse_Nm(self) -> float:
-        """Root-mean-square error of the model [N*m]."""
-        return self.data["metrics"]["rmse_Nm"]
+    rmse_Nm = _item("metrics", "rmse_Nm", doc="Root-mean-square error of the model [N*m].")
 
-    @property
-    def agreement(self) -> str:
-        """The agreement in words (within the noise, disagrees, a unit mismatch...)."""
-        return self.data["agreement"]["message"]
+    agreement = _item("agreement", "message",
+                       doc="The agreement in words (within the noise, disagrees, a unit mismatch...).")
 
     def report(self) -> str:
         r = self.data
@@ -163,15 +165,10 @@ class Comparison(Result):
 class Diagnosis(Result):
     """Every testable candidate effect fitted and ranked by BIC, the residual tests, and the verdict."""
 
-    @property
-    def verdict(self) -> str:
-        """The verdict in words."""
-        return self.data["verdict"]["message"]
+    verdict = _item("verdict", "message", doc="The verdict in words.")
 
-    @property
-    def confidence(self) -> str:
-        """The verdict's confidence: ``"high"``, ``"moderate"``, ``"low"`` or ``"none"``."""
-        return self.data["verdict"]["confidence"]
+    confidence = _item("verdict", "confidence",
+                        doc="The verdict's confidence: ``'high'``, ``'moderate'``, ``'low'`` or ``'none'``.")
 
     @property
     def best(self) -> str | None:
@@ -179,10 +176,8 @@ class Diagnosis(Result):
         c = self.data["candidates"]
         return c[0]["effect"] if c else None
 
-    @property
-    def candidates(self) -> list[dict[str, Any]]:
-        """The candidates, best first (each with ``params``, ``stderr``, ``rmse_Nm``, ``bic_vs_none``...)."""
-        return self.data["candidates"]
+    candidates = _item("candidates", doc="The candidates, best first (each a dict: ``params``, ``stderr``, "
+                                         "``rmse_Nm``, ``bic_vs_none``...).")
 
     def report(self) -> str:
         r = self.data
@@ -209,25 +204,14 @@ class FitReport(Result):
     #: the joint with the fitted effects and inputs (write it with ``bearingtrade.io.config.write_joint``)
     joint: Any = None
 
-    @property
-    def params(self) -> dict[str, dict[str, float]]:
-        """Fitted values, ``{effect: {parameter: value}}`` (an input fitted by ``free``: ``{key: {key: value}}``)."""
-        return self.data["params"]
+    params = _item("params", doc="Fitted values, ``{effect: {parameter: value}}`` (an input fitted by ``free``: "
+                                 "``{key: {key: value}}``).")
 
-    @property
-    def stderr(self) -> dict[str, dict[str, float | None]]:
-        """Standard errors of :attr:`params` (None: undetermined)."""
-        return self.data["stderr"]
+    stderr = _item("stderr", doc="Standard errors of :attr:`params` (None: undetermined).")
 
-    @property
-    def rmse_before_Nm(self) -> float:
-        """RMSE of the joint as given [N*m]."""
-        return self.data["rmse_before_Nm"]
+    rmse_before_Nm = _item("rmse_before_Nm", doc="RMSE of the joint as given [N*m].")
 
-    @property
-    def rmse_after_Nm(self) -> float:
-        """RMSE after the fit [N*m]."""
-        return self.data["rmse_after_Nm"]
+    rmse_after_Nm = _item("rmse_after_Nm", doc="RMSE after the fit [N*m].")
 
     @property
     def summary(self) -> str:

@@ -277,10 +277,8 @@ def hamrock_brewe_constants(effective_modulus: ArrayLike, curvature_rolling: Arr
 
     Parameters
     ----------
-    effective_modulus : array_like
-        E'  [Pa]. Must be > 0.
-    curvature_rolling, curvature_transverse : array_like
-        ``1/R_x``, ``1/R_y``  [1/m]. Must be > 0.
+    effective_modulus, curvature_rolling, curvature_transverse : array_like
+        E' [Pa], ``1/R_x`` and ``1/R_y`` [1/m], all > 0, as for :func:`exact_constants`.
 
     Returns
     -------
@@ -322,14 +320,13 @@ def circular_constants(effective_modulus: ArrayLike, curvature_rolling: ArrayLik
 
     Parameters
     ----------
-    effective_modulus : array_like
-        E'  [Pa]. Must be > 0.
-    curvature_rolling, curvature_transverse : array_like
-        ``1/R_x``, ``1/R_y``  [1/m]. Must be > 0.
+    effective_modulus, curvature_rolling, curvature_transverse : array_like
+        As for :func:`exact_constants`: E' [Pa], then ``1/R_x`` and ``1/R_y`` [1/m]; each > 0.
 
     Returns
     -------
     PointContactConstants
+        Load-independent, on the broadcast shape of the inputs.
 
     Notes
     -----

@@ -199,7 +199,7 @@ def pair_under_axial_load(geometry: BearingGeometry, contact_angle: ArrayLike, p
     ----------
     geometry : BearingGeometry
     contact_angle : array_like
-        The given angle  [rad] (operating for ``"nominal"``, free for ``"free"``).
+        The given angle  [rad]: operating or free, as ``angle`` says (:func:`axial_state`).
     preload : array_like
         Axial preload of each bearing with no external load, F_p  [N]. Must be > 0.
     external_load : array_like
@@ -296,8 +296,9 @@ def pair_stiffness(geometry: BearingGeometry, contact_angle: ArrayLike, preload:
     Parameters
     ----------
     geometry : BearingGeometry
+        One of the two equal bearings (:func:`~bearingtrade.mechanics.geometry.bearing_geometry`).
     contact_angle : array_like
-        The given angle  [rad] (operating for ``"nominal"``, free for ``"free"``).
+        The given angle  [rad]: operating or free, as ``angle`` says (:func:`axial_state`).
     preload : array_like
         Axial preload of each bearing, F_p  [N]. Must be > 0.
     bearing_spacing : array_like
@@ -384,11 +385,8 @@ def launch_contacts(geometry: BearingGeometry, contact_angle: ArrayLike, preload
 
     Parameters
     ----------
-    geometry : BearingGeometry
-    contact_angle : array_like
-        The given angle  [rad] (operating for ``"nominal"``, free for ``"free"``).
-    preload : array_like
-        Axial preload of each bearing, F_p  [N]. Must be > 0.
+    geometry, contact_angle, preload : BearingGeometry, array_like, array_like
+        As for :func:`pair_stiffness`: the bearing, the given angle [rad], the preload of each bearing [N].
     launch_axial_load : array_like
         Peak external axial load on the pair on top of the preload  [N] (>= 0 meaningful).
     angle : str

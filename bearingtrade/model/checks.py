@@ -164,10 +164,8 @@ def model_warnings(evaluation, ball_radius_m) -> list[str]:
 
     Parameters
     ----------
-    evaluation : Evaluation
-        The result of :func:`bearingtrade.model.evaluate` (scalar or array).
-    ball_radius_m : array_like
-        Ball radius r_b [m].
+    evaluation, ball_radius_m : Evaluation, array_like
+        As for :func:`point_flags`: the result of :func:`bearingtrade.model.evaluate`, r_b [m].
 
     Returns
     -------
