@@ -69,7 +69,8 @@ def row_table(problem: Problem, pred: np.ndarray, k: int = 0, outlier_index=()) 
     flag = np.zeros(problem.n, dtype=bool)
     flag[np.asarray(outlier_index, dtype=int)] = True
     pct = problem.percent(err)
-    return {"line": np.asarray(problem.lines), **problem.row_extras(), "measured_Nm": problem.y,
+    labels = {k: v for k, v in problem.row_labels().items() if k not in problem.columns}
+    return {"line": np.asarray(problem.lines), **labels, **problem.row_extras(), "measured_Nm": problem.y,
             "predicted_Nm": pred, "error_Nm": err,
             "error_pct": pct, "sigma_Nm": np.broadcast_to(problem.noise_sigma(problem.rss(pred), k), (problem.n,)),
             "z": -problem.standardized(pred, k), "outlier": flag,
@@ -404,7 +405,7 @@ def compare(problem: Problem) -> dict[str, Any]:
     trends = [f for f in struct.findings if f["test"] == "kruskal"]
     # a trace's prediction (bins) carries no per-row inputs
     lost = int(np.count_nonzero(np.broadcast_to(preload_lost(getattr(ev, "inputs", None) or {}), pred.shape)))
-    lost_note = [lost_preload_warning(lost, problem.n, "rows")] if lost else []
+    lost_note = [lost_preload_warning(lost, problem.n, "rows", effects=problem.joint.effects)] if lost else []
     return {
         **problem.summary(), "metrics": m, "fitness": fitness.to_dict(), "structure": struct.to_dict(),
         "outliers": {k: v for k, v in outl.items() if k != "index"}, "unit_hint": hint,
