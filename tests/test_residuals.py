@@ -247,6 +247,9 @@ def test_fft_periodogram_matches_scipy_lombscargle():
     # (floating mean) on the exact angles: the peak power agrees to 0.5 % and the period to 0.5 %.
     # Failure: a wrong sum, sign or normalization in the FFT path.
     from scipy.signal import lombscargle
+    import inspect
+    if "floating_mean" not in inspect.signature(lombscargle).parameters:  # the reference only, not the library
+        pytest.skip("scipy's floating-mean Lomb-Scargle, the reference here, needs scipy >= 1.15")
     rng = np.random.default_rng(3)
     phi = np.sort(rng.uniform(0, 300, 150))
     r = np.sin(2 * np.pi * phi / 23.0) + rng.standard_normal(150)
@@ -254,7 +257,9 @@ def test_fft_periodogram_matches_scipy_lombscargle():
     from scipy.special import ndtri
     from scipy.stats import rankdata
     scores = ndtri((rankdata(r) - 0.375) / (150 + 0.25))
-    f = np.linspace(1 / 300, 1 / got["shortest_period_searched"], 20000)
+    x = (phi - phi[0]) / (phi[-1] - phi[0])  # the quadratic trend in the angle is removed first
+    scores = scores - np.polyval(np.polyfit(x, scores, 2), x)
+    f = np.linspace(1.8 / (phi[-1] - phi[0]), 1 / got["shortest_period_searched"], 20000)
     ref = lombscargle(phi, scores - scores.mean(), 2 * np.pi * f, floating_mean=True, normalize=True)
     assert got["statistic"] == pytest.approx(ref.max(), rel=5e-3)
     assert got["period"] == pytest.approx(1 / f[np.argmax(ref)], rel=5e-3)

@@ -17,7 +17,7 @@ Output rules, for every command:
 from __future__ import annotations
 
 import functools
-import json
+import importlib
 import math
 import os
 import sys
@@ -26,10 +26,12 @@ import warnings
 from pathlib import Path
 from typing import Annotated, Any, Callable, Iterable, Optional, Sequence
 
-import numpy as np
 import typer
+import typer.main
+from typer.core import TyperGroup
 
 from ..errors import BearingtradeError
+from .registry import COMMANDS
 
 
 def _keep_argument_help() -> None:
@@ -55,8 +57,33 @@ def _keep_argument_help() -> None:
 
 _keep_argument_help()
 
+
+class LazyGroup(TyperGroup):
+    """The root command group, built one command at a time.
+
+    typer builds the click object of every registered command before it runs one; this group
+    knows the commands by name (:data:`bearingtrade.cli.registry.COMMANDS`) and imports a command's
+    module, and converts its typer function, only when that command is asked for. ``--help`` and
+    shell completion ask for all of them, in the registry's order.
+    """
+
+    def list_commands(self, ctx) -> list[str]:
+        known = list(COMMANDS)
+        return known + [n for n in super().list_commands(ctx) if n not in COMMANDS]
+
+    def get_command(self, ctx, cmd_name: str):
+        if cmd_name not in self.commands and cmd_name in COMMANDS:
+            importlib.import_module(f"{__package__}.{COMMANDS[cmd_name]}")
+            for info in app.registered_commands:  # convert only this one: each costs a signature walk
+                if (info.name or typer.main.get_command_name(info.callback.__name__)) == cmd_name:
+                    self.commands[cmd_name] = typer.main.get_command_from_info(
+                        info, pretty_exceptions_short=app.pretty_exceptions_short, rich_markup_mode=app.rich_markup_mode)
+                    break
+        return self.commands.get(cmd_name)
+
+
 app = typer.Typer(
-    add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+    cls=LazyGroup, no_args_is_help=True, pretty_exceptions_enable=False,
     context_settings={"help_option_names": ["-h", "--help"]},
     help="Friction of preloaded angular-contact ball-bearing joints (Todd/Johnson model, Table 1 hinge by default).",
 )
@@ -88,6 +115,8 @@ DelimiterOpt = Annotated[Optional[str], typer.Option("--delimiter", help="CSV de
                                                      "(default: from the header line).", show_default=False)]
 DecimalOpt = Annotated[Optional[str], typer.Option("--decimal", help="Decimal separator of the CSV numbers: '.' or "
                                                    "',' (default: from the data).", show_default=False)]
+DetailOpt = Annotated[bool, typer.Option("--detail", "-v", help="Print the full tables (the inputs and their "
+                                         "sources, the intermediate quantities) after the headline.")]
 
 
 # ----------------------------------------------------------------------------- consoles and messages
@@ -106,7 +135,9 @@ def _console_class():
 
 
 def _stderr():
-    return _console_class()(stderr=True, highlight=False)
+    """Where warnings and errors go; as wide as the terminal (or COLUMNS), else as wide as :func:`console`'s."""
+    width = None if sys.stderr.isatty() or os.environ.get("COLUMNS") else _terminal_width() or 200
+    return _console_class()(stderr=True, highlight=False, width=width)
 
 
 def console():
@@ -130,22 +161,122 @@ def _terminal_width() -> int | None:
     return None
 
 
-def warn(msg: str) -> None:
+def wrap_width(con) -> int | None:
+    """The width prose wraps at: the terminal's (or COLUMNS); None without a terminal (a pipe to a script,
+    a file), where each paragraph stays on one line for grep."""
+    stream = sys.stderr if getattr(con, "stderr", False) else sys.stdout
+    try:
+        tty = stream is not None and stream.isatty()
+    except (AttributeError, ValueError):
+        tty = False
+    return con.width if tty or os.environ.get("COLUMNS") or _terminal_width() else None
+
+
+def _prose(con, text, style: str | None = None, lead: tuple[str, str] | None = None) -> None:
+    """Escaped text wrapped at word boundaries to the terminal's width (a word longer than a line folds)."""
+    from rich.text import Text
     from .render import safe_text
-    _stderr().print(f"[yellow]warning:[/yellow] {safe_text(msg)}", soft_wrap=True)
+    body = Text(safe_text(text, markup=False), style=style or "")
+    if lead is not None:
+        body = Text.assemble(Text(lead[0], style=lead[1]), " ", body)
+    if wrap_width(con) is None:
+        con.print(body, soft_wrap=True)
+    else:
+        con.print(body, overflow="fold")
+
+
+def warn(msg: str) -> None:
+    _prose(_stderr(), msg, lead=("warning:", "yellow"))
 
 
 def fail(msg: str, code: int = 2):
-    from .render import safe_text
-    _stderr().print(f"[bold red]error:[/bold red] {safe_text(msg)}", soft_wrap=True)
+    _prose(_stderr(), msg, lead=("error:", "bold red"))
     raise typer.Exit(code)
 
 
 def say(con, text: str, style: str | None = None) -> None:
-    """One line of plain (escaped) text, soft-wrapped: never cut."""
+    """A paragraph of plain (escaped) text, wrapped at word boundaries to the console width: never cut."""
+    _prose(con, text, style)
+
+
+def _hanging(text: str, width: int, first: str, indent: int) -> list[str]:
+    """``text`` wrapped at spaces to ``width`` after ``first``, continuation lines indented by ``indent``."""
+    import re
+    import textwrap
+    glued = re.sub(r"(\d) (%|N\*m|oz-in|deg|GPa|N/um|N\b|mm|um)", "\\1\x00\\2", text)  # a number keeps its unit
+    lines = textwrap.wrap(glued, width=max(width, indent + 12), initial_indent=first, subsequent_indent=" " * indent,
+                          break_long_words=True, break_on_hyphens=False) or [first.rstrip()]
+    return [line.replace("\x00", " ") for line in lines]
+
+
+def _print_lines(con, lines: list[str], style: str | None = None) -> None:
+    from rich.text import Text
+    soft = wrap_width(con) is None
+    for line in lines:
+        # without a terminal a line stays whole (soft wrap); rich's overflow="fold" would cut it at the
+        # console's width there, so it is asked for only where the lines were wrapped to that width
+        if soft:
+            con.print(Text(line, style=style or ""), crop=False, soft_wrap=True)
+        else:
+            con.print(Text(line, style=style or ""), overflow="fold", crop=False)
+
+
+def bullets(con, lead: str, items: Sequence[str], style: str | None = None) -> None:
+    """``lead`` then one ``- item`` per line, each wrapped at words with a hanging indent."""
     from .render import safe_text
-    body = safe_text(text)
-    con.print(f"[{style}]{body}[/{style}]" if style else body, soft_wrap=True)
+    if lead:
+        say(con, lead, style)
+    width = wrap_width(con) or 10 ** 6
+    for item in items:
+        _print_lines(con, _hanging(safe_text(item, markup=False), width, "  - ", 4), style)
+
+
+def headline(con, title: str, items: Sequence[tuple[str, str]], notes: Sequence[str] = ()) -> None:
+    """The answer first: a bold ``title``, then one ``label  value`` line per item, then ``notes`` (yellow).
+
+    Values wrap at spaces under their own column (a number is never cut).
+    """
+    from .render import safe_text
+    say(con, title, "bold")
+    width = wrap_width(con) or 10 ** 6
+    label_w = min(max([len(k) for k, _ in items] or [1]), max(8, min(width, con.width) // 3))
+    for k, v in items:
+        k, v = safe_text(k, markup=False), safe_text(v, markup=False)
+        first = f"  {k:<{label_w}}  "
+        if len(first) > label_w + 4:           # a long label: the value starts on the next line
+            _print_lines(con, [first.rstrip()])
+            first = " " * (label_w + 4)
+        _print_lines(con, _hanging(v, width, first, label_w + 4))
+    for n in notes:
+        _print_lines(con, _hanging(safe_text(n, markup=False), width, "  ! ", 4), "yellow")
+
+
+def sentences(text: str) -> list[str]:
+    """``text`` cut into its sentences and ``;``-clauses, outside parentheses (a verdict as bullets)."""
+    out, depth, start = [], 0, 0
+    i = 0
+    while i < len(text):
+        ch = text[i]
+        if ch in "([":
+            depth += 1
+        elif ch in ")]":
+            depth = max(0, depth - 1)
+        elif depth == 0 and ch in ".;:" and text[i + 1:i + 2] == " " and (
+                ch == ";" or (ch == "." and text[i + 2:i + 3].isupper())):
+            part = text[start:i + (1 if ch == "." else 0)].strip()
+            if part:
+                out.append(part)
+            start = i + 2
+        i += 1
+    tail = text[start:].strip()
+    if tail:
+        out.append(tail)
+    return out
+
+
+def detail_hint(con, what: str) -> None:
+    """The last line of a default (headline) output: what ``--detail`` adds."""
+    say(con, f"--detail (-v) adds {what}; --json gives every number.", "dim")
 
 
 def show(con, title: str, columns, rows, styles=None) -> None:
@@ -164,6 +295,7 @@ def guarded(func: Callable) -> Callable:
         _STATE["stdout_taken"] = False
         if sys.stdout is None:  # started with stdout closed (cmd >&-): nothing could be printed
             fail("standard output is closed: nothing can be printed (redirect it to a file or /dev/null)", 2)
+        import numpy as np
         try:
             with np.errstate(all="ignore"), warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
@@ -225,25 +357,23 @@ def _discard_stdout() -> None:
 
 
 def emit_json(doc: Any, stream_keys: tuple[str, ...] = ()) -> None:
-    """Print one JSON document (NaN never appears: it becomes null). 2-D arrays under ``stream_keys`` are
-    written row by row, so a huge map never exists as Python lists."""
+    """Print one JSON document on stdout (:func:`bearingtrade.io.json_out.write_json`: strict JSON, NaN
+    becomes null, large arrays are written in one call each and a 2-D one row by row, so a huge map or a
+    10^6-row table never exists as Python lists). ``stream_keys`` is kept for the callers: every large
+    array streams now."""
+    from ..io.json_out import write_json
     from ..io.outputs import quiet_broken_pipe
-    from ..reporting.reports import jsonable
-    small = {k: v for k, v in doc.items() if k not in stream_keys}
-    text = json.dumps(jsonable(small), indent=2, allow_nan=False)
     with quiet_broken_pipe():
-        if not stream_keys:
-            sys.stdout.write(text + "\n")
+        sys.stdout.flush()
+        out = getattr(sys.stdout, "buffer", None)
+        if out is None:  # a text-only stdout (a test's StringIO): encode through it
+            import io
+            out = io.BytesIO()
+            write_json(doc, out)
+            sys.stdout.write(out.getvalue().decode())
             return
-        out = sys.stdout
-        out.write(text[:-2] + ("," if small else ""))
-        for n, key in enumerate(stream_keys):
-            out.write(f'\n  "{key}": [')
-            for i, row in enumerate(np.atleast_2d(doc[key])):
-                cells = ", ".join("null" if not np.isfinite(v) else repr(v) for v in row.tolist())
-                out.write(("," if i else "") + f"\n    [{cells}]")
-            out.write("\n  ]" + ("," if n < len(stream_keys) - 1 else ""))
-        out.write("\n}\n")
+        write_json(doc, out)
+        out.flush()
 
 
 # ----------------------------------------------------------------------------- joints, outputs
@@ -307,6 +437,7 @@ def said_written(con, **paths: Optional[Path]) -> None:
 
 def sig(x, n: int = 4) -> str:
     """``x`` to ``n`` significant figures; '-' for a missing or non-finite value (never 'nan')."""
+    import numpy as np
     if x is None or not isinstance(x, (int, float, np.integer, np.floating)) or not math.isfinite(float(x)):
         return "-"
     return f"{float(x):.{n}g}"
@@ -366,6 +497,7 @@ def linspace_checked(lo: float, hi: float, steps: int, name: str, *, positive: b
     a ``--beta FROM:TO:N`` range, with ``name`` as the option)."""
     w_from, w_to, w_steps = words
     steps_hint = "--steps" if w_steps == "--steps" else name
+    import numpy as np
     if not (math.isfinite(lo) and math.isfinite(hi)):
         raise typer.BadParameter(f"{w_from} and {w_to} must be finite", param_hint=name)
     if hi <= lo:

@@ -15,12 +15,15 @@ from typing import Any
 
 import numpy as np
 
-from ..effects import EffectSetting
+from ..effects import CONDITIONS, EffectSetting
 from ..model.checks import lost_preload_warning, preload_lost
 from ..spec import INPUTS
+from ..formats import fmt_p
 from .noise import LACK_OF_FIT_ALPHA
 from .problem import Problem
+from . import rows as rows_mod
 from .residuals import residual_structure
+from .screen import MAX_OTHER_COLUMNS, screen_columns, screen_note
 
 PERIODIC_COLUMNS = ("rotation_deg", "angle_deg")
 #: What would give a data set a noise floor (said whenever it has none).
@@ -47,20 +50,125 @@ def structure_rows(problem: Problem) -> np.ndarray | None:
     return got[1]
 
 
+#: When replicate readings coincide at least rows.TIED_SHARE of the time (a gauge whose step is coarse for the
+#: noise), the structure tests run on the settings' mean residuals: ties within a setting are the gauge's
+#: rounding, and rank tests would read the rounding of each setting as structure.
+
+
+def _collapsed(problem: Problem, z: np.ndarray):
+    """The mean standardized residual of each setting (times sqrt(n_g): unit variance), and its columns."""
+    g = np.asarray(problem.groups, dtype=np.int64)
+    m = int(g.max()) + 1
+    counts = np.bincount(g, minlength=m)
+    zc = np.bincount(g, weights=z, minlength=m) / counts * np.sqrt(counts)
+    first = np.full(m, g.size)
+    np.minimum.at(first, g, np.arange(g.size))
+    cols = {}
+    for c, v in problem.columns.items():
+        v = np.broadcast_to(v, (problem.n,))
+        cols[c] = (np.bincount(g, weights=v, minlength=m) / counts if c in problem.index_columns else v[first])
+    order = np.argsort(first)  # settings in the order they first appear (drift reads that order)
+    return zc[order], {c: v[order] for c, v in cols.items()}
+
+
 def structure(problem: Problem, pred: np.ndarray, k: int = 0):
     """Residual-structure tests of a model's residual (standardized by the noise floor)."""
     z = problem.standardized(pred, k)
-    sel = structure_rows(problem)
-    columns = problem.columns if sel is None else {c: np.broadcast_to(v, (problem.n,))[sel]
-                                                    for c, v in problem.columns.items()}
+    collapse = False
+    if getattr(problem, "resolution", None) and problem.floor.pure is not None:
+        share = rows_mod.equal_reading_share(problem.groups, problem.y)
+        collapse = share is not None and share >= rows_mod.TIED_SHARE
+    sel = None if collapse else structure_rows(problem)
+    if collapse:
+        zs, columns = _collapsed(problem, z)
+    else:
+        columns = problem.columns if sel is None else {c: np.broadcast_to(v, (problem.n,))[sel]
+                                                        for c, v in problem.columns.items()}
+        zs = z if sel is None else z[sel]
+    cap = getattr(problem, "max_other_columns", MAX_OTHER_COLUMNS)  # a wide file: see fitting.screen
+    columns, dropped = screen_columns(columns, zs, problem.inputs, cap)
+    index = [c for c in getattr(problem, "index_columns", []) if c in columns]
+    conditions = {c: v for c, v in columns.items() if c not in index}
     labels = getattr(problem, "labels", {})
-    report = residual_structure(columns, z if sel is None else z[sel], periodic=PERIODIC_COLUMNS,
-                                sigma_known=problem.known_scale or problem.floor.pure is not None,
-                                labels=labels if sel is None else {k: v[sel] for k, v in labels.items()})
+    # on collapsed settings the label tests are left out (a label is not constant within a setting's mean)
+    labels = {} if collapse else labels if sel is None else {k: v[sel] for k, v in labels.items()}
+    report = residual_structure(conditions, zs, periodic=PERIODIC_COLUMNS,
+                                sigma_known=problem.known_scale or problem.floor.pure is not None, labels=labels)
+    if index:
+        _drift(report, {c: columns[c] for c in index}, zs)
+    if dropped:
+        report.skipped.append({"test": "screen", "columns": dropped,
+                               "reason": screen_note(dropped, len(columns) - len(set(columns) & (
+                                   set(problem.inputs) | set(CONDITIONS))), cap)})
+    if collapse:
+        report.method += (f"; on the {zs.size} settings' mean residuals: replicate readings coincide "
+                          f"(gauge step {problem.resolution['step_Nm']:.3g} N*m), and the rounding of each "
+                          f"setting is not structure")
     if sel is not None:
         report.method += (f"; on a random subsample of {STRUCTURE_ROWS} of the {problem.n} rows (seed "
                           f"{STRUCTURE_SEED}): independent rows beyond that add no useful power")
     return report
+
+
+def _drift(report, index: dict, z: np.ndarray) -> None:
+    """Add a drift test per index column (a trial or run number): lag-1 serial correlation in its order.
+
+    An index orders the rows in time; it is not a test condition, so it gets no Kruskal-Wallis or
+    interaction test and defines no sweeps. The Holm adjustment is redone over every test run.
+    """
+    from .residuals import holm_adjust, serial_correlation
+    for name, x in index.items():
+        keep = np.isfinite(z)
+        got = serial_correlation(np.asarray(x, dtype=float)[keep], z[keep])
+        if isinstance(got, str):
+            report.skipped.append({"test": "drift", "columns": [name], "reason": got})
+            continue
+        got = {"test": "drift", "columns": [name], **got}
+        report.findings.append(got)
+    ran = [f["columns"][0] for f in report.findings if f["test"] == "drift"]
+    if ran:
+        report.method += f"; plus a drift test in {', '.join(ran)} order (an index column), inside the Holm family"
+    if not report.findings:
+        return
+    adj = holm_adjust([f["p_value"] for f in report.findings])
+    for f, pa in zip(report.findings, adj):
+        f["p_adjusted"] = float(pa)
+        f["significant"] = bool(pa <= report.family_alpha)
+        if f["test"] == "drift":
+            rho = f.get("statistic")
+            f["sentence"] = (f"the residual drifts with {f['columns'][0]} (the row order): lag-1 correlation "
+                             f"{rho:.2g} in {f['columns'][0]} order, p = {fmt_p(f['p_value'])}" if f["significant"] else
+                             f"no drift with {f['columns'][0]} (lag-1 correlation {rho:.2g}, p = {fmt_p(f['p_value'])})")
+    report.findings.sort(key=lambda f: (f["p_adjusted"], f["p_value"]))
+
+
+def structure_clause(struct, what: str = "residual") -> str:
+    """What the structure tests found not, in words that name the columns tested and those skipped.
+
+    ``"no residual structure is significant (7 tests on axial_preload_N, speed_deg_s; not tested:
+    temperature_C: constant)"``; with no test run: ``"no structure test was possible (...)"``, never
+    "no structure".
+    """
+    tested: list[str] = []
+    for f in struct.findings:
+        for c in f["columns"]:
+            if c not in tested:
+                tested.append(c)
+    skipped = []
+    for sk in struct.skipped:
+        cols = [c for c in sk.get("columns", []) if c not in tested] or (["the residual"] if sk.get("test") == "all"
+                                                                          and not sk.get("columns") else [])
+        for c in cols:
+            item = f"{c}: {sk['reason']}"
+            if item not in skipped and not any(x.startswith(f"{c}:") for x in skipped):
+                skipped.append(item)
+    not_tested = f"not tested: {'; '.join(skipped[:4])}" + (f" and {len(skipped) - 4} more" if len(skipped) > 4
+                                                                else "") if skipped else ""
+    if not struct.findings:
+        return "no structure test was possible" + (f" ({not_tested})" if not_tested else "")
+    head = (f"no {what} structure is significant ({len(struct.findings)} tests on {', '.join(tested)}, "
+            f"family-wise alpha {struct.family_alpha:g}")
+    return head + (f"; {not_tested})" if not_tested else ")")
 
 
 def row_table(problem: Problem, pred: np.ndarray, k: int = 0, outlier_index=()) -> dict[str, np.ndarray]:
@@ -72,16 +180,27 @@ def row_table(problem: Problem, pred: np.ndarray, k: int = 0, outlier_index=()) 
     labels = {k: v for k, v in problem.row_labels().items() if k not in problem.columns}
     return {"line": np.asarray(problem.lines), **labels, **problem.row_extras(), "measured_Nm": problem.y,
             "predicted_Nm": pred, "error_Nm": err,
-            "error_pct": pct, "sigma_Nm": np.broadcast_to(problem.noise_sigma(problem.rss(pred), k), (problem.n,)),
+            # z = error / sigma_Nm, row by row, with the sigma shown (the noise floor, or without one the robust
+            # scale of the residual that the outlier test uses)
+            "error_pct": pct, "sigma_Nm": problem.standard_sigma(pred, k),
             "z": -problem.standardized(pred, k), "outlier": flag,
             **{c: v for c, v in problem.columns.items()}}
 
 
-def agreement(problem: Problem, fitness, struct, outliers, unit_hint, rms_pct, rmse_Nm) -> dict[str, Any]:
-    """The one-sentence statement of how model and data agree, built only on what the evidence supports."""
+def agreement(problem: Problem, fitness, struct, outliers, unit_hint, rms_pct, rmse_Nm, mismatch=None
+              ) -> dict[str, Any]:
+    """The one-sentence statement of how model and data agree, built only on what the evidence supports.
+
+    A unit slip (``unit_hint``: one factor fits every row) withholds the rest; a large factor that is no
+    unit slip (``mismatch``) leads the statement and the rest follows.
+    """
     sig = struct.significant
     if unit_hint:
         return {"kind": "scale_mismatch", "message": unit_hint["message"] + "."}
+    if mismatch:
+        rest = agreement(problem, fitness, struct, outliers, None, rms_pct, rmse_Nm)
+        return {"kind": rest["kind"], "model_mismatch": True,
+                "message": mismatch["message"][0].upper() + mismatch["message"][1:] + ". " + rest["message"]}
     misfit = (f"an unexplained rms of {rms_pct:.3g} % ({rmse_Nm:.3g} N*m)" if rms_pct is not None
               else f"an unexplained rms of {rmse_Nm:.3g} N*m")
     if not problem.floor.exists:
@@ -99,15 +218,21 @@ def agreement(problem: Problem, fitness, struct, outliers, unit_hint, rms_pct, r
     if not parts and fitness.passes is None:
         return {"kind": "untested", "message": f"The noise floor ({problem.floor.text}) allows no goodness-of-fit "
                                                f"test here: {fitness.text}. The model leaves {misfit}."}
+    clause = structure_clause(struct)
+    if not parts and not struct.findings:
+        return {"kind": "not_detected",
+                "message": f"No misfit is detected ({problem.floor.source}: {fitness.text}, at alpha = "
+                           f"{LACK_OF_FIT_ALPHA:g}), but {clause}, so it cannot be said that the model agrees "
+                           f"within the noise: it leaves {misfit}."}
     if not parts and fitness.weak:
         return {"kind": "not_detected",
                 "message": f"No misfit is detected ({problem.floor.source}: {fitness.text}, at alpha = "
-                           f"{LACK_OF_FIT_ALPHA:g}; no residual structure is significant), but {fitness.weakness}. "
+                           f"{LACK_OF_FIT_ALPHA:g}; {clause}), but {fitness.weakness}. "
                            f"So it cannot be said that the model agrees within the noise: it leaves {misfit}."}
     if not parts:
         return {"kind": "within_noise",
                 "message": f"The model agrees with these data within their noise ({problem.floor.source}: "
-                           f"{fitness.text}, at alpha = {LACK_OF_FIT_ALPHA:g}); no residual structure is significant."}
+                           f"{fitness.text}, at alpha = {LACK_OF_FIT_ALPHA:g}); {clause}."}
     return {"kind": "disagrees", "message": "The model does not agree with these data within their noise: "
                                             + "; ".join(parts) + "."}
 
@@ -142,7 +267,10 @@ def _band_items(problem: Problem) -> tuple[list[dict[str, Any]], list[str]]:
         if key in INPUTS:
             nominal = np.asarray(problem.inputs[key], dtype=float)
             lo, hi = np.empty(problem.n), np.empty(problem.n)
-            for u in np.unique(nominal):
+            fast = _affine_band(key, item, src, nominal, input_range(key), parse_distribution, notes)
+            if fast is not None:
+                lo, hi = fast
+            for u in (np.unique(nominal) if fast is None else ()):
                 d = item if (u == item.nominal or src is None) else \
                     parse_distribution(key, src, float(u), input_range(key))
                 sel = nominal == u
@@ -156,6 +284,44 @@ def _band_items(problem: Problem) -> tuple[list[dict[str, Any]], list[str]]:
                 notes.append(item.truncation["text"])
         items.append({"key": key, "text": text, "dist": item, "low": lo, "high": hi, "nominal": nominal})
     return items, notes
+
+
+#: Distinct nominal values of an input above which its band is rebased in one vectorised step (when exact).
+_AFFINE_MIN_VALUES = 64
+#: Truncation notes kept when the band of many distinct nominals is truncated (the rest are counted).
+_AFFINE_NOTES = 3
+
+
+def _affine_band(key, item, src, nominal, valid, parse, notes):
+    """The band ends of ``src`` rebased on every row's nominal at once, or None to take them one by one.
+
+    A +/- band form (``"10%"``, an absolute half-width) has ends ``u -/+ h(u)`` with ``h`` constant or
+    proportional to the nominal ``u``, truncated to the valid range. With 10^6 distinct nominals (a
+    preload per row), parsing the form once per value cost ~100 s; here it is parsed at three values,
+    ``h`` is confirmed affine in ``u`` there (to 1e-12), and the ends follow for every row. Truncation
+    notes are taken from the first rows truncated, and the rest counted.
+    """
+    u = np.unique(nominal)
+    if u.size < _AFFINE_MIN_VALUES or src is None:
+        return None
+    probes = [float(u[0]), float(u[u.size // 2]), float(u[-1])]
+    ds = [parse(key, src, p, valid) for p in probes]
+    if any(d.half_width is None or d.nominal is None for d in ds):
+        return None
+    h = np.array([d.half_width for d in ds])
+    slope = (h[2] - h[0]) / (probes[2] - probes[0])
+    if abs(h[0] + slope * (probes[1] - probes[0]) - h[1]) > 1e-12 * max(abs(h).max(), 1e-300):
+        return None
+    half = h[0] + slope * (nominal - probes[0])
+    lo, hi = valid.clip(nominal - half), valid.clip(nominal + half)
+    cut = np.unique(nominal[(lo != nominal - half) | (hi != nominal + half)])
+    for v in cut[:_AFFINE_NOTES]:
+        text = parse(key, src, float(v), valid).truncation["text"]
+        if text and text not in notes:
+            notes.append(text)
+    if cut.size > _AFFINE_NOTES:
+        notes.append(f"{key}: the band is truncated the same way at {cut.size - _AFFINE_NOTES} more nominal values")
+    return lo, hi
 
 
 def _predictor(problem: Problem, settings):
@@ -394,6 +560,7 @@ def compare(problem: Problem) -> dict[str, Any]:
     struct = structure(problem, pred)
     outl = problem.outliers(pred)
     hint = problem.unit_hint(pred)
+    mismatch = problem.mismatch(pred)
     err = pred - problem.y
     resid = problem.weighted(pred)
     order = worst_rows(np.abs(resid), 5)
@@ -408,8 +575,9 @@ def compare(problem: Problem) -> dict[str, Any]:
     lost_note = [lost_preload_warning(lost, problem.n, "rows", effects=problem.joint.effects)] if lost else []
     return {
         **problem.summary(), "metrics": m, "fitness": fitness.to_dict(), "structure": struct.to_dict(),
-        "outliers": {k: v for k, v in outl.items() if k != "index"}, "unit_hint": hint,
-        "agreement": agreement(problem, fitness, struct, outl, hint, m["rms_pct"], m["rmse_Nm"]),
+        "outliers": {k: v for k, v in outl.items() if k != "index"}, "unit_hint": hint, "model_mismatch": mismatch,
+        "scale_check": problem.scale_check(pred),
+        "agreement": agreement(problem, fitness, struct, outl, hint, m["rms_pct"], m["rmse_Nm"], mismatch),
         "worst_rows": worst, "band_Nm": band,
         "uncertainty_verdict": _band_verdict(problem, pred, band) if band else None, "trends": trends,
         "rows": row_table(problem, pred, 0, outl["index"]), "sigma_label": problem.sigma_label,

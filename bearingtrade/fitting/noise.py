@@ -13,8 +13,11 @@ how large that noise is. It can come from four places, stated in every report:
 ``replicates``
     rows with identical inputs and conditions but their own readings give a pure-error
     variance with ``sum(n_g - 1)`` degrees of freedom (Draper & Smith, *Applied Regression
-    Analysis*, 3rd ed. 1998, sec. 2.1). Rows identical in their reading too are flagged as
-    likely duplicated entries and counted once, not as replicates.
+    Analysis*, 3rd ed. 1998, sec. 2.1). Every row counts, also rows whose readings are equal:
+    a gauge that reads in steps gives equal readings at one setting, and they are data. A
+    gauge's reading step ``q`` (declared, or detected when every reading is a multiple of one
+    step) adds its rounding variance ``q^2/12`` (a uniform error of +/- q/2; Sheppard, 1898) to
+    the floor, so a group whose readings are all equal never makes the pure error zero.
 ``none``
     nothing says how large the noise is: it can only be estimated from the misfit of the
     model itself, so no goodness-of-fit test is possible and no report may say "within noise".
@@ -66,8 +69,7 @@ UNIT_FACTORS = {
     "N*cm per N*m": 100.0,
     "kgf*cm per N*m": 100.0 / 9.80665,                # 10.20
 }
-#: A ratio counts as "near" a unit factor within this factor either way, if it is also far from 1.
-UNIT_NEAR = 1.5
+#: A slope k of measured on predicted is a unit question only beyond this factor from 1 (either way).
 UNIT_FAR_FROM_ONE = 3.0
 #: Smallest cos(theta) used for breakaway-angle weights (an angle of 90 deg would give zero scatter).
 MIN_COS_BREAKAWAY = math.sin(math.radians(1.0))
@@ -176,32 +178,6 @@ def setting_groups(columns: Mapping[str, np.ndarray], n: int) -> np.ndarray:
     return got if got is not None else _codes(_combined_codes(cols, n))[0]
 
 
-def duplicate_rows(groups: np.ndarray, readings: np.ndarray) -> np.ndarray:
-    """Index of the first identical row for each row that repeats an earlier one exactly, else -1.
-
-    "Identical" means the same setting (group) and the same reading: such rows are most likely
-    an entry copied twice, and they carry no information about the noise.
-    """
-    n = readings.size
-    out = np.full(n, -1)
-    if n == 0:
-        return out
-    groups = np.asarray(groups, dtype=np.int64)
-    if int(groups.max()) + 1 == n:  # every setting is distinct: nothing can repeat
-        return out
-    key = _combined_codes([groups, np.asarray(readings, dtype=float)], n)
-    order = np.argsort(key, kind="stable")
-    ks = key[order]
-    new = np.ones(n, dtype=bool)
-    new[1:] = ks[1:] != ks[:-1]
-    first_of_run = order[np.maximum.accumulate(np.where(new, np.arange(n), 0))]
-    firsts = np.empty(n, dtype=np.int64)
-    firsts[order] = first_of_run
-    dup = firsts != np.arange(n)
-    out[dup] = firsts[dup]
-    return out
-
-
 @dataclass(frozen=True)
 class PureError:
     """Pure-error sum of squares of weighted residuals over replicate groups."""
@@ -211,17 +187,26 @@ class PureError:
     groups: int
     #: a robust sd of the within-group deviations (a gross reading inflates ``variance``, not this)
     robust_sd: float | None = None
+    #: the part of ``ss`` that the gauge's reading step adds (its q^2/12 over the replicate dof)
+    resolution_ss: float = 0.0
+    #: when replicate readings mostly coincide, the rounding is shared by a setting's rows and does not
+    #: average out in its mean: the lack-of-fit mean square expects mean_g(n_g q_g^2/12) more (else 0)
+    shared_lof: float = 0.0
 
     @property
     def variance(self) -> float | None:
         return self.ss / self.dof if self.dof > 0 else None
 
 
-def pure_error(weighted_readings: np.ndarray, groups: np.ndarray) -> PureError:
+def pure_error(weighted_readings: np.ndarray, groups: np.ndarray,
+               step_variance: np.ndarray | float = 0.0, shared: bool = False) -> PureError:
     """``SS_pe = sum_g sum_i (w_i - mean_g w)^2`` and its ``n - m`` degrees of freedom.
 
     ``weighted_readings`` are the readings divided by the row's noise scale, which is constant
     within a group, so the decomposition ``SS_resid = SS_pe + SS_lof`` is exact.
+    ``step_variance`` (per row or one value, in the same weighted units) is the gauge's
+    rounding variance q^2/12: its expected share of SS_pe, ``sum_i (1 - 1/n_g) q_i^2/12`` over
+    the replicate rows, is added, so readings that round to one value still leave a floor.
     """
     n = weighted_readings.size
     m = int(groups.max()) + 1 if n else 0
@@ -234,8 +219,16 @@ def pure_error(weighted_readings: np.ndarray, groups: np.ndarray) -> PureError:
     # var(w_i - mean_g) = sigma^2 (1 - 1/n_g): rescaled, the deviations of every replicate share one sd
     scaled = dev[rep] / np.sqrt(1.0 - 1.0 / counts[groups][rep])
     rsd = robust_scale(scaled) if scaled.size >= 4 else None
-    return PureError(ss=ss, dof=int(n - np.count_nonzero(counts)), groups=int(np.count_nonzero(counts)),
-                     robust_sd=rsd or None)
+    sv = np.broadcast_to(np.asarray(step_variance, dtype=float), (n,))
+    res_ss = float(np.sum((1.0 - 1.0 / counts[groups][rep]) * sv[rep])) if n else 0.0
+    if rsd is not None and res_ss > 0:
+        rsd = math.sqrt(rsd**2 + float(np.mean(sv[rep])))
+    shared_lof = 0.0
+    if shared and res_ss > 0:
+        per_group = np.bincount(groups, weights=sv, minlength=m)  # n_g q_g^2/12 per setting
+        shared_lof = float(np.mean(per_group[counts > 0]))
+    return PureError(ss=ss + res_ss, dof=int(n - np.count_nonzero(counts)), groups=int(np.count_nonzero(counts)),
+                     robust_sd=rsd or None, resolution_ss=res_ss, shared_lof=shared_lof)
 
 
 # ----------------------------------------------------------------------------- the floor
@@ -285,10 +278,10 @@ def check_declared_against_replicates(pe: PureError) -> str | None:
     ratio = math.sqrt(pe.ss / pe.dof)
     if special.chdtrc(pe.dof, pe.ss) < LACK_OF_FIT_ALPHA:
         return (f"the replicates scatter {ratio:.2f} times the stated uncertainty (pure error on {pe.dof} degrees "
-                f"of freedom, p = {special.chdtrc(pe.dof, pe.ss):.2g}): the stated uncertainty is too small")
+                f"of freedom, p = {fmt_p(special.chdtrc(pe.dof, pe.ss))}): the stated uncertainty is too small")
     if special.chdtr(pe.dof, pe.ss) < LACK_OF_FIT_ALPHA:
         return (f"the replicates scatter only {ratio:.2f} times the stated uncertainty (p = "
-                f"{special.chdtr(pe.dof, pe.ss):.2g}): the stated uncertainty is larger than the noise, so "
+                f"{fmt_p(special.chdtr(pe.dof, pe.ss))}): the stated uncertainty is larger than the noise, so "
                 f"goodness-of-fit tests against it are weak")
     return None
 
@@ -399,10 +392,13 @@ def lack_of_fit(rss: float, n: int, k: int, floor: NoiseFloor) -> Fitness:
     if dof_lof <= 0:
         return Fitness(None, None, None, None, None, None,
                        f"{pe.groups} distinct settings for {k} parameters: no lack-of-fit degrees of freedom left")
-    ss_lof = max(rss - pe.ss, 0.0)
+    ss_lof = max(rss - (pe.ss - pe.resolution_ss), 0.0)  # the decomposition is of the observed scatter
     if pe.ss <= 0:
         return Fitness(None, None, None, None, None, None, "the replicates agree exactly: no pure-error estimate")
-    f_stat = (ss_lof / dof_lof) / (pe.ss / pe.dof)
+    # the lack-of-fit mean square's expectation under the model: the scatter, plus the rounding a setting's
+    # rows share when the gauge's step is coarse for the noise (it does not average out in their mean)
+    denom = ((pe.ss - pe.resolution_ss) / pe.dof + pe.shared_lof) if pe.shared_lof else pe.ss / pe.dof
+    f_stat = (ss_lof / dof_lof) / denom
     p = float(special.fdtrc(dof_lof, pe.dof, f_stat))
     ratio = math.sqrt((rss / max(n - k, 1)) / (pe.ss / pe.dof))
     return Fitness("pure_error_F", float(f_stat), (dof_lof, pe.dof), p, p >= LACK_OF_FIT_ALPHA, ratio,
@@ -412,31 +408,117 @@ def lack_of_fit(rss: float, n: int, k: int, floor: NoiseFloor) -> Fitness:
 
 # ----------------------------------------------------------------------------- scale and outliers
 
-def unit_factor_hint(measured: np.ndarray, predicted: np.ndarray) -> dict[str, Any] | None:
-    """If measured/predicted sits near a unit factor (141.6 oz-in per N*m, ...) and far from 1, say so."""
-    ok = (measured > 0) & (predicted > 0)
-    if not np.any(ok):
+def scale_check(measured: np.ndarray, predicted: np.ndarray, sd: np.ndarray | float = 1.0) -> dict[str, Any]:
+    """How measured and predicted relate row by row: the weighted straight line ``measured = k predicted + b``.
+
+    A unit slip scales every row by one factor and adds nothing; an offset (a rig's zero, a
+    constant torque the model lacks) adds the same torque to every row; a joint that is simply
+    not the one modelled does neither exactly. So ``k`` and ``b`` are fitted together (weighted
+    least squares, weights ``1/sd``; the standard error of ``b`` from the line's own scatter, so
+    a stated noise that is wrong does not change it), and :func:`unit_factor_hint` names a unit
+    only when ``k`` is within :data:`UNIT_TOLERANCE` of a unit factor and ``b`` is consistent with
+    zero (within 2.5 standard errors, or below 5 % of the median ``|measured|``, which a factor 5 %
+    off could not be told from). When the predictions do not vary (one setting), ``k`` and
+    ``b`` cannot be told apart: ``k`` is then the ratio of the weighted means and ``b`` is taken as 0
+    (``separable`` False).
+
+    Returns a dict: ``k`` [-], ``b_Nm`` and ``b_se_Nm`` [N*m] (None when not separable),
+    ``separable``, ``b_consistent_with_zero``, ``n``, and ``spread``: the rms of ``measured - k
+    predicted`` over the rms of ``k predicted`` [-] (how well one factor alone fits every row).
+    """
+    y = np.asarray(measured, dtype=float)
+    x = np.asarray(predicted, dtype=float)
+    w = 1.0 / np.broadcast_to(np.asarray(sd, dtype=float), y.shape)
+    ok = np.isfinite(x) & np.isfinite(y) & np.isfinite(w) & (w > 0)
+    x, y, w = x[ok], y[ok], w[ok]
+    n = int(x.size)
+    out: dict[str, Any] = {"k": None, "b_Nm": None, "b_se_Nm": None, "separable": False,
+                           "b_consistent_with_zero": None, "n": n}
+    if n == 0:
+        return out
+    ww = w ** 2
+    xm = float(np.sum(ww * x) / np.sum(ww))
+    spread = float(np.sqrt(np.sum(ww * (x - xm) ** 2) / np.sum(ww)))
+    if n >= 3 and spread > 1e-9 * max(float(np.max(np.abs(x))), 1e-300):
+        A = np.column_stack([x, np.ones(n)]) * w[:, None]
+        coef, *_ = np.linalg.lstsq(A, y * w, rcond=None)
+        k, b = float(coef[0]), float(coef[1])
+        r = (y - k * x - b) * w
+        s2 = float(np.sum(r ** 2) / (n - 2)) if n > 2 else 0.0
+        cov = np.linalg.pinv(A.T @ A) * s2
+        b_se = float(math.sqrt(max(cov[1, 1], 0.0)))
+        # "consistent with zero": within 2.5 standard errors, or smaller than the factor's own tolerance of
+        # the typical reading (an offset of < 5 % of |y| cannot be told from a factor 5 % off)
+        tol = max(2.5 * b_se, UNIT_TOLERANCE * float(np.median(np.abs(y))))
+        out.update(k=k, b_Nm=b, b_se_Nm=b_se, separable=True, b_consistent_with_zero=bool(abs(b) <= tol))
+    else:
+        sx = float(np.sum(ww * x))
+        k = float(np.sum(ww * y) / sx) if sx != 0 else None
+        out.update(k=k)
+    if out["k"] is not None:
+        fitted = out["k"] * x
+        size = float(np.sqrt(np.mean(fitted ** 2)))
+        out["spread"] = float(np.sqrt(np.mean((y - fitted) ** 2)) / size) if size > 0 else math.inf
+    return out
+
+
+#: A slope counts as a unit factor within this relative distance (either way).
+UNIT_TOLERANCE = 0.05
+#: One factor "fits every row" when the rows scatter about ``k x predicted`` by at most this fraction of
+#: its rms (a few % of noise passes; a model of another shape does not).
+UNIT_SPREAD = 0.15
+
+
+def unit_factor_hint(measured: np.ndarray, predicted: np.ndarray, sd: np.ndarray | float = 1.0,
+                     check: dict[str, Any] | None = None) -> dict[str, Any] | None:
+    """A unit slip, if one factor fits every row: ``measured = k predicted + b`` (:func:`scale_check`) with
+    ``k`` within 5 % of a unit factor (141.6 oz-in per N*m, ...; or its inverse), far from 1, ``b``
+    consistent with zero, and the rows within :data:`UNIT_SPREAD` of ``k x predicted``. Otherwise None: a large ``k`` that is no unit factor, or a line with an offset,
+    says that the model does not describe the data (:func:`model_mismatch`), not that a unit slipped.
+    """
+    check = check if check is not None else scale_check(measured, predicted, sd)
+    k = check["k"]
+    if k is None or not k > 0 or 1.0 / UNIT_FAR_FROM_ONE < k < UNIT_FAR_FROM_ONE:
         return None
-    ratio = float(np.median(measured[ok] / predicted[ok]))
-    if 1.0 / UNIT_FAR_FROM_ONE < ratio < UNIT_FAR_FROM_ONE:
+    if check["separable"] and not check["b_consistent_with_zero"]:
         return None
+    if not check.get("spread", math.inf) <= UNIT_SPREAD:
+        return None  # no one factor fits every row: the rows differ from the model by more than a scale
     best = None
     for name, f in UNIT_FACTORS.items():
         for factor, label, inverse in ((f, name, False), (1.0 / f, name, True)):
-            d = abs(math.log(ratio / factor))
-            if d < math.log(UNIT_NEAR) and (best is None or d < best[0]):
+            d = abs(math.log(k / factor))
+            if d < math.log1p(UNIT_TOLERANCE) and (best is None or d < best[0]):
                 best = (d, factor, label, inverse)
     if best is None:
-        return {"ratio": ratio, "factor": None, "message":
-                f"measured/predicted = {ratio:.3g}: the data and the model differ by a large factor; check the "
-                f"column's unit and the joint's inputs before reading any verdict"}
+        return None
     _, factor, label, inverse = best
     direction = ("the data may be in a smaller unit than the column name says" if not inverse else
                  "the data may be in a larger unit than the column name says")
-    return {"ratio": ratio, "factor": factor, "unit": label, "inverse": inverse,
-            "message": f"measured/predicted = {ratio:.4g}, close to {'1/' if inverse else ''}"
-                       f"{(1 / factor if inverse else factor):.4g} ({label}): {direction}. Check the column's unit "
-                       f"before reading any verdict"}
+    how = ("one factor fits every row (measured = k x predicted, with no offset: "
+           f"b = {check['b_Nm']:.3g} +/- {check['b_se_Nm']:.2g} N*m)" if check["separable"] else
+           "the predictions do not vary, so a factor cannot be told from an offset")
+    return {"ratio": k, "factor": factor, "unit": label, "inverse": inverse, "offset_Nm": check["b_Nm"],
+            "offset_se_Nm": check["b_se_Nm"],
+            "message": f"measured/predicted = {k:.4g}, within {100 * UNIT_TOLERANCE:g} % of {'1/' if inverse else ''}"
+                       f"{(1 / factor if inverse else factor):.4g} ({label}), and {how}: {direction}. Check the "
+                       f"column's unit before reading any verdict"}
+
+
+def model_mismatch(check: dict[str, Any]) -> dict[str, Any] | None:
+    """When measured and predicted differ by a large factor that is not a unit slip: say so, withhold nothing.
+
+    Returns None when the line's slope ``k`` (:func:`scale_check`) lies within a factor
+    :data:`UNIT_FAR_FROM_ONE` of 1; else ``{"factor", "offset_Nm", "message"}``.
+    """
+    k = check.get("k")
+    if k is None or (k > 0 and 1.0 / UNIT_FAR_FROM_ONE < k < UNIT_FAR_FROM_ONE):
+        return None
+    off = (f", offset {check['b_Nm']:.3g} +/- {check['b_se_Nm']:.2g} N*m" if check["separable"] else "")
+    return {"factor": k, "offset_Nm": check["b_Nm"],
+            "message": f"the model does not describe these data (factor {k:.3g} between measured and predicted"
+                       f"{off}): no unit factor fits every row, so this is not a unit slip; the verdicts below "
+                       f"stand, on a model that is far from these data"}
 
 
 def outlier_threshold(n: int, dof: float | None = None) -> float:

@@ -12,6 +12,13 @@ What is here (on the geometry and the loaded contact angle of :mod:`.geometry`):
 * the peak contact pressures of the launch case.
 
 Both readings of the contact angle (``"nominal"``, ``"free"``) are those of :mod:`.geometry`.
+
+References
+----------
+T. A. Harris and M. N. Kotzalas, *Rolling Bearing Analysis*, 5th ed., vol. 1, ch. 7 "Distribution of
+internal loading" (rigid rings), CRC Press (2007); R. de Mul, J. M. Vree and D. A. Maas, "Equilibrium
+and associated load distribution in ball and roller bearings loaded in five degrees of freedom while
+neglecting friction", J. Tribol. 111 (1989) 142-148.
 """
 
 from __future__ import annotations
