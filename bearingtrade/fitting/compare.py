@@ -18,6 +18,7 @@ import numpy as np
 from ..effects import CONDITIONS, EffectSetting
 from ..model.checks import lost_preload_warning, preload_lost
 from ..spec import INPUTS
+from ..formats import fmt_p
 from .noise import LACK_OF_FIT_ALPHA
 from .problem import Problem
 from . import rows as rows_mod
@@ -136,8 +137,8 @@ def _drift(report, index: dict, z: np.ndarray) -> None:
         if f["test"] == "drift":
             rho = f.get("statistic")
             f["sentence"] = (f"the residual drifts with {f['columns'][0]} (the row order): lag-1 correlation "
-                             f"{rho:.2g} in {f['columns'][0]} order, p = {f['p_value']:.2g}" if f["significant"] else
-                             f"no drift with {f['columns'][0]} (lag-1 correlation {rho:.2g}, p = {f['p_value']:.2g})")
+                             f"{rho:.2g} in {f['columns'][0]} order, p = {fmt_p(f['p_value'])}" if f["significant"] else
+                             f"no drift with {f['columns'][0]} (lag-1 correlation {rho:.2g}, p = {fmt_p(f['p_value'])})")
     report.findings.sort(key=lambda f: (f["p_adjusted"], f["p_value"]))
 
 
