@@ -575,3 +575,12 @@ def test_the_true_model_loop_agrees_on_low_noise_and_small_loops(design, settles
     if settles:
         off = [kind(s, offset_Nm=0.01 * T_RUN) for s in range(5)]
         assert off.count("differs") >= 4, off
+
+
+def test_the_public_analysis_builds_a_trace_problem_on_a_trace():
+    # The library's face goes through the one factory: a trace is analysed on its steady bins, not refused
+    # as a table (a failure means Analysis builds a table Problem for a trace).
+    from bearingtrade.fitting import Analysis
+    a = Analysis(JOINT, data_of(rig(cycles=2)))
+    assert type(a.problem) is TraceProblem and a.problem.unit_of_rows() == "steady bins"
+    assert a.compare().data["agreement"]["kind"]
