@@ -1,4 +1,4 @@
-"""Benchmarks of the residual-structure tests (bearingtrade.fitting.residuals).
+"""Benchmarks of the residual-structure tests (bearingtrade.fitting.structure).
 
 Each case times ``residual_structure`` on white noise over a realistic design with four
 columns, one of them periodic (``rotation_deg``): a temperature grid, preload levels and a
@@ -11,7 +11,7 @@ import json
 
 import numpy as np
 
-from bearingtrade.fitting.residuals import residual_structure
+from bearingtrade.fitting.structure import residual_structure
 from timing import best_of
 
 

@@ -175,7 +175,7 @@ def test_sigma_error_model_uses_given_uncertainty():
 
 
 def test_trend_measure_catches_a_ripple_rank_correlation_misses():
-    from bearingtrade.fitting.residuals import residual_structure
+    from bearingtrade.fitting.structure import residual_structure
     x = np.linspace(0, 360, 90)
     resid = np.sin(np.deg2rad(x)) + 0.2 * np.random.default_rng(0).standard_normal(x.size)
     kw = [f for f in residual_structure({"rotation_deg": x}, resid).findings if f["test"] == "kruskal"][0]

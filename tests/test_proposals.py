@@ -17,7 +17,7 @@ from bearingtrade.fitting.diagnose import diagnose
 from bearingtrade.fitting.grammar import terms_for
 from bearingtrade.fitting.noise import DeclaredNoise
 from bearingtrade.fitting.problem import Problem
-from bearingtrade.fitting.residuals import residual_structure
+from bearingtrade.fitting.structure import residual_structure
 from bearingtrade.fitting.workflow import fit_workflow
 from bearingtrade.io.plugin_file import plugin_source
 
@@ -179,7 +179,7 @@ def test_label_columns_enter_the_holm_family_of_structure_tests():
 
 def test_label_kruskal_is_scipys_kruskal_wallis():
     from scipy import stats
-    from bearingtrade.fitting.label_tests import label_kruskal
+    from bearingtrade.fitting.structure.labels import label_kruskal
     rng = np.random.default_rng(3)
     r = np.round(rng.standard_normal(31), 1)  # ties
     codes = np.arange(31) % 4

@@ -151,7 +151,7 @@ def test_no_found_without_a_noise_floor_for_a_single_effect():
 
 from bearingtrade.fitting import traces as F  # noqa: E402
 from bearingtrade.fitting.compare import compare, structure_clause  # noqa: E402
-from bearingtrade.fitting.residuals import periodogram_test, residual_structure  # noqa: E402
+from bearingtrade.fitting.structure import periodogram_test, residual_structure  # noqa: E402
 
 
 @pytest.mark.parametrize("seed", range(3))

@@ -1,4 +1,4 @@
-"""Residual-structure tests (bearingtrade.fitting.residuals) on synthetic residuals with fixed seeds.
+"""Residual-structure tests (bearingtrade.fitting.structure) on synthetic residuals with fixed seeds.
 
 Statistical claims run over many seeds; each bound says in its comment what binomial
 reasoning sets it and what a failure would mean.
@@ -9,9 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from bearingtrade.fitting.residuals import (
+from bearingtrade.fitting.structure import (
     holm_adjust, interaction_test, kruskal_test, periodogram_test, residual_structure, serial_correlation,
-    sweep_groups, _levels)
+    sweep_groups)
+from bearingtrade.fitting.structure.kernels import _levels
 
 ALPHA = 0.01
 

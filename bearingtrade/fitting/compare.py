@@ -21,7 +21,7 @@ from ..spec import INPUTS
 from .noise import LACK_OF_FIT_ALPHA
 from .problem import Problem
 from . import rows as rows_mod
-from .residuals import residual_structure
+from .structure import residual_structure
 from .screen import MAX_OTHER_COLUMNS, screen_columns, screen_note
 
 PERIODIC_COLUMNS = ("rotation_deg", "angle_deg")
@@ -115,7 +115,7 @@ def _drift(report, index: dict, z: np.ndarray) -> None:
     An index orders the rows in time; it is not a test condition, so it gets no Kruskal-Wallis or
     interaction test and defines no sweeps. The Holm adjustment is redone over every test run.
     """
-    from .residuals import holm_adjust, serial_correlation
+    from .structure import holm_adjust, serial_correlation
     for name, x in index.items():
         keep = np.isfinite(z)
         got = serial_correlation(np.asarray(x, dtype=float)[keep], z[keep])

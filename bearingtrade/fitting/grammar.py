@@ -256,7 +256,7 @@ def terms_for(problem, residual_Nm: np.ndarray) -> list[dict[str, Any]]:
                  f"zb = ({_access(b, problem)} - {keys[2]}) / {keys[3]}",
                  "return coefficient_Nm * za * zb"],
                 _needs(a, problem) + _needs(b, problem)))
-    from .label_tests import label_codes, usable_label
+    from .structure.labels import label_codes, usable_label
     for lab, values in getattr(problem, "labels", {}).items():
         codes, levels = label_codes(values)
         if usable_label(codes, n):

@@ -1,6 +1,6 @@
 """Which data columns the residual-structure tests look at, when a file logs many channels.
 
-The structure tests (:func:`bearingtrade.fitting.residuals.residual_structure`) test every
+The structure tests (:func:`bearingtrade.fitting.structure.residual_structure`) test every
 column and every pair of columns: a file with the two model columns and 3000 logged channels
 asks for 4.5 million pairwise interaction tests and did not answer in 300 s. So the tests take:
 

@@ -3,7 +3,7 @@
 A label column holds names, not values, so it has no order: the residual is tested for a
 difference between its groups (Kruskal-Wallis H over the labels, no binning, no direction) and for
 a slope along each numeric column that differs between the groups (the label x column
-interaction). :func:`bearingtrade.fitting.residuals.residual_structure` runs both among its
+interaction). :func:`bearingtrade.fitting.structure.residual_structure` runs both among its
 other tests, so their p-values enter the same Holm-controlled family.
 
 ``label x column`` is the F test of the G - 1 group-by-slope terms ``[label = g] z_x`` in the
@@ -16,15 +16,14 @@ numpy at import; scipy inside the functions.
 
 from __future__ import annotations
 
-import math
 from typing import Any, Sequence
 
 import numpy as np
 
+from .constants import DISCRETE_LEVELS
+
 #: A label column with more groups than this (or more than half the rows) is an identifier per row, not a group.
 MAX_LABEL_GROUPS = 50
-#: Numeric columns with at most this many distinct values get one dummy per level as main effect.
-DISCRETE_LEVELS = 10
 #: Fewest residual degrees of freedom of the interaction model.
 MIN_DOF = 4
 
