@@ -384,12 +384,14 @@ MAP_OBJECTIVE = "ridge = argmin over beta of T/(n_b P r_b) at each preload"
 def map_report(joint: Joint, betas: np.ndarray, loads: np.ndarray) -> dict[str, Any]:
     """The ``map`` command: torque over contact angle x preload, the minimum-friction ridge, and the design.
 
+    The numbers are computed once, by :func:`bearingtrade.studies.constrained.design_map`; this shapes them.
+
     Per point (arrays shaped preloads x angles): both contact angles, p0 at each race and the pair's
     axial stiffness (exact Hertz); with ``[limits]`` also ``margin_<check>``, ``feasible`` (0/1) and the
     feasible ridge (``constrained_optimum_angle_deg``) with the constraint that bounds it.
     """
-    m = sweeps.torque_map(joint, betas, loads)
-    con = constrained.map_constraints(joint, betas, loads, m["nondimensional_torque"])
+    dm = constrained.design_map(joint, betas, loads)
+    m, con = dm.torque, dm.constraints
     limited = bool(con["margins"])
     out = {"joint": joint.name, "config": joint.label, "identity": identity(joint),
            "nominal_contact_angle_deg": joint.inputs["contact_angle_deg"],
@@ -404,10 +406,8 @@ def map_report(joint: Joint, betas: np.ndarray, loads: np.ndarray) -> dict[str, 
                     "active_constraint": con["active_constraint"],
                     "constrained_objective": MAP_OBJECTIVE + ", among the points that meet every [limits] check"})
         out["warnings"] = list(out["warnings"]) + _violation_warnings(con, "see margin_* and feasible")
-        if constrained.requirements(joint):
-            lo, hi = float(betas[0]), float(betas[-1])
-            best = constrained.constrained_optimum(joint, "least-torque", lo=lo, hi=hi)
-            out["least_torque_optimum"] = design_rep.optimum_dict(best)
+        if dm.least_torque is not None:
+            out["least_torque_optimum"] = design_rep.optimum_dict(dm.least_torque)
     return out
 
 

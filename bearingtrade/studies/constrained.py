@@ -401,3 +401,48 @@ def map_constraints(joint: Joint, betas_deg, preloads_N, nondimensional: np.ndar
                 active[r] = failing[0] if failing else None
     return {**{k: cols[k] for k in design_mod.DESIGN_COLUMNS}, "margins": cols["margins"],
             "feasible": cols["feasible"], "constrained_optimum_angle_deg": ridge, "active_constraint": active}
+
+
+@dataclass
+class DesignMap:
+    """Everything the ``map`` command computes, computed once: the torque map, its design state and the optimum.
+
+    Attributes
+    ----------
+    torque : dict
+        :func:`bearingtrade.studies.sweeps.torque_map` on the grid (torque, nondimensional torque, free
+        ridge, flags and warnings), arrays shaped (preloads, angles).
+    constraints : dict
+        :func:`map_constraints` on the same grid: the exact-Hertz design columns, ``margins`` per
+        ``[limits]`` check, ``feasible`` and the feasible ridge.
+    least_torque : ConstrainedOptimum or None
+        The least-torque optimum over the map's angle range subject to ``[limits]``; None when the joint
+        sets no preload requirement (the optimum then is the free ridge, already in ``torque``).
+    """
+
+    torque: dict[str, Any]
+    constraints: dict[str, Any]
+    least_torque: ConstrainedOptimum | None = None
+
+
+def design_map(joint: Joint, betas_deg, preloads_N) -> DesignMap:
+    """The torque over contact angle x preload, its design state and, with ``[limits]``, the constrained optima.
+
+    Parameters
+    ----------
+    joint : the joint (its preload and angle are replaced by the grid's)
+    betas_deg : contact angles [deg], increasing
+    preloads_N : axial preloads [N]
+
+    Returns
+    -------
+    DesignMap
+    """
+    betas = np.asarray(betas_deg, dtype=float)
+    loads = np.asarray(preloads_N, dtype=float)
+    m = sweeps.torque_map(joint, betas, loads)
+    con = map_constraints(joint, betas, loads, m["nondimensional_torque"])
+    best = None
+    if con["margins"] and requirements(joint):
+        best = constrained_optimum(joint, "least-torque", lo=float(betas[0]), hi=float(betas[-1]))
+    return DesignMap(m, con, best)
