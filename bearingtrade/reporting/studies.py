@@ -17,6 +17,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..errors import ConfigError
+from ..mechanics import friction
 from ..model import Joint
 from ..model.checks import lost_preload_warning, preload_lost
 from ..studies import margin as M
@@ -98,11 +99,17 @@ def _check_exceed(exceed: Sequence[float]) -> list[float]:
 
 # ----------------------------------------------------------------------------- uncertainty
 
+def _ratio_angle_deg(ratio) -> np.ndarray:
+    """Eq. 41 inverted on a gravity ratio T/(r_cg m_j g) [-], through :func:`bearingtrade.mechanics.friction.breakaway_angle`
+    (the ratio is the torque over a unit capacity) [deg]; NaN above 1 (no breakaway)."""
+    return np.degrees(friction.breakaway_angle(ratio, 1.0, 1.0, gravity=1.0))
+
+
 def _angle(ratio: float | None) -> float | None:
     """Breakaway angle [deg] of a gravity ratio T/(r_cg m_j g); None above 1 (no breakaway)."""
     if ratio is None or ratio > 1.0:
         return None
-    return math.degrees(math.asin(max(ratio, 0.0)))
+    return float(_ratio_angle_deg(max(ratio, 0.0)))
 
 
 def breakaway_summary(ratio: np.ndarray, confidence: float = 0.95) -> dict[str, Any]:
@@ -141,7 +148,7 @@ def breakaway_summary(ratio: np.ndarray, confidence: float = 0.95) -> dict[str, 
                      "ci_coverage": r["ci_coverage"], "draws_beyond": r["draws_beyond"],
                      "flag": "; ".join(flags) or None})
     breakers = ratio[finite & (ratio <= 1.0)]
-    deg = np.degrees(np.arcsin(breakers)) if breakers.size else breakers
+    deg = _ratio_angle_deg(breakers) if breakers.size else breakers
     return {"unit": "deg", "n_evaluated": s["n_evaluated"], "no_breakaway": nob,
             "no_breakaway_note": (f"{100 * nob['share']:.3g} % of the draws never break away under gravity alone "
                                   f"(T > r_cg m_j g): the joint holds even at 90 deg") if nob["count"] else None,
@@ -203,8 +210,7 @@ def uncertainty_report(joint: Joint, n: int = DEFAULT_DRAWS, method: str = "sobo
     draws = dict(s.values)
     draws["torque_Nm"] = y["torque_Nm"]
     with np.errstate(invalid="ignore"):
-        draws["breakaway_deg"] = np.where(y["gravity_ratio"] <= 1.0, np.degrees(np.arcsin(
-            np.clip(y["gravity_ratio"], 0.0, 1.0))), np.nan)
+        draws["breakaway_deg"] = _ratio_angle_deg(np.maximum(y["gravity_ratio"], 0.0))
     return report, draws
 
 
