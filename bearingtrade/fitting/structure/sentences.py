@@ -4,16 +4,8 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
+from ...formats import fmt_p
 from .constants import PERIODOGRAM_MIN_CYCLES, PERIODOGRAM_TREND_DEGREE
-
-
-def _fmt_p(p: float) -> str:
-    if p >= 0.001:
-        return f"{p:.2g}" if p < 0.995 else "1"
-    if p <= 0.0:
-        return "< 1e-300"
-    mant, exp = f"{p:.0e}".split("e")
-    return f"{mant}e{int(exp)}"
 
 
 def _fmt(x: float, digits: int = 3) -> str:
@@ -22,8 +14,8 @@ def _fmt(x: float, digits: int = 3) -> str:
 
 def sentence(f: dict[str, Any], alone: set[str]) -> str:
     """Plain English with the numbers; ``alone`` holds the columns with a significant Kruskal-Wallis test."""
-    test, cols, p = f["test"], f["columns"], _fmt_p(f["p_value"])
-    adj = f" (Holm-adjusted {_fmt_p(f['p_adjusted'])})" if f["p_adjusted"] != f["p_value"] else ""
+    test, cols, p = f["test"], f["columns"], fmt_p(f["p_value"])
+    adj = f" (Holm-adjusted {fmt_p(f['p_adjusted'])})" if f["p_adjusted"] != f["p_value"] else ""
     sig = f["significant"]
     if test == "kruskal":
         rho = f.get("spearman_rho")
