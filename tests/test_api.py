@@ -180,6 +180,7 @@ def test_import_stays_light():
                                      (2.1e-5, "2.1e-5"), (1e-5, "1e-5"), (4.9e-10, "4.9e-10"), (1.0, "1")])
 def test_one_p_value_format(p, text):
     # one convention for tables, sentences and reports: 2 significant digits, unpadded exponent below 1e-3
-    from bearingtrade.fitting import noise, residuals  # noqa: F401  (both layers use this one function)
+    from bearingtrade.fitting import noise
+    from bearingtrade.fitting.structure import sentences  # the structure sentences use this one function
     assert fmt_p(p) == text
-    assert noise.fmt_p is fmt_p
+    assert noise.fmt_p is fmt_p and sentences.fmt_p is fmt_p
