@@ -323,9 +323,28 @@ def _affine_band(key, item, src, nominal, valid, parse, notes):
     return lo, hi
 
 
+#: Rows per block when the band evaluates the model on a long table: the model's intermediate arrays
+#: (~20 per evaluation) then exist for one block at a time, not for 10^6 rows (~690 -> ~400 MiB).
+BAND_BLOCK_ROWS = 1 << 17
+
+
+def _rows_of(v, n: int, rows: slice):
+    """``v`` for the rows ``rows`` when it holds one value per row, else ``v`` itself (a scalar, one value)."""
+    return v[rows] if np.ndim(v) and np.shape(v)[0] == n else v
+
+
 def _predictor(problem: Problem, settings):
-    """Torque ratio to ``base`` with one quantity (an input or ``effect.param``) set to ``value`` per row."""
+    """Torque ratio to ``base`` with one quantity (an input or ``effect.param``) set to ``value`` per row.
+
+    A long table of a plain :class:`Problem` is evaluated in blocks of :data:`BAND_BLOCK_ROWS` rows
+    (:meth:`Problem.predict_rows`, the same numbers): the band calls the model six or more times on
+    every row.
+    """
     base = np.asarray(problem.predict(settings).torque_Nm, dtype=float)
+    n = problem.n
+    blocked = n > BAND_BLOCK_ROWS and type(problem) is Problem
+    if blocked:  # the blocks keep no contact state: the one kept for all rows (~100 MiB at 10^6) is not needed
+        problem.forget_contacts()
 
     def with_values(values: dict[str, np.ndarray]) -> np.ndarray:
         inputs = dict(problem.inputs)
@@ -337,7 +356,15 @@ def _predictor(problem: Problem, settings):
             name, _, pname = key.partition(".")
             sets = [EffectSetting(s.effect, {**s.params, pname: v}) if s.name == name else s for s in sets]
         with np.errstate(all="ignore"):
-            return np.asarray(problem.predict(sets, inputs).torque_Nm, dtype=float) / base
+            if not blocked:
+                return np.asarray(problem.predict(sets, inputs).torque_Nm, dtype=float) / base
+            out = np.empty(n)
+            for start in range(0, n, BAND_BLOCK_ROWS):
+                rows = slice(start, start + BAND_BLOCK_ROWS)
+                part = [EffectSetting(s.effect, {k: _rows_of(p, n, rows) for k, p in s.params.items()}) for s in sets]
+                out[rows] = problem.predict_rows(part, {k: _rows_of(v, n, rows) for k, v in inputs.items()}, rows)
+            out /= base
+            return out
     return base, with_values
 
 
@@ -398,7 +425,10 @@ def uncertainty_band(problem: Problem) -> dict[str, Any] | None:
     settings = list(problem.joint.effects)
     base, ratio_of = _predictor(problem, settings)
     items, notes = _band_items(problem)
-    per, lows, highs, ends_lo, ends_hi = {}, [], [], [], []
+    per, ends_lo, ends_hi = {}, [], []
+    # root-sum-square of the one-at-a-time deviations, summed as they come (not kept per parameter)
+    sq_lo, sq_hi = np.zeros(problem.n), np.zeros(problem.n)
+    steady = problem.steady_rows
     corner_lo, corner_hi = {}, {}
     # the corners' ends: an unbounded end makes the corner unbounded, an unknown one unknown
     lo_inf, hi_inf = np.zeros(problem.n, bool), np.zeros(problem.n, bool)
@@ -419,26 +449,35 @@ def uncertainty_band(problem: Problem) -> dict[str, Any] | None:
         per[key] = {"uncertainty": it["text"], "low_ratio": _mean_or_none(lo), "high_ratio": _mean_or_none(hi),
                     "distribution": d.describe(), "band": [float(at_nominal[0]), float(at_nominal[1])],
                     "unit": INPUTS[key].unit if key in INPUTS else _param_unit(problem, key)}
-        lows.append(1 - lo)
-        highs.append(hi - 1)
-        ends_lo.append(lo)
-        ends_hi.append(hi)
+        sq_lo += np.square(1 - lo)
+        sq_hi += np.square(hi - 1)
+        if steady is not None:  # a trace: the means are taken again over the steady bins below
+            ends_lo.append(lo)
+            ends_hi.append(hi)
+        del lo, hi
         rising = r_up >= r_dn
         corner_hi[key] = np.where(rising, it["high"], it["low"])
         corner_lo[key] = np.where(rising, it["low"], it["high"])
         end_hi, end_lo = np.where(rising, r_up, r_dn), np.where(rising, r_dn, r_up)
+        del r_dn, r_up, rising
         hi_inf |= np.isinf(end_hi)
         lo_inf |= np.isinf(end_lo)
         hi_nan |= np.isnan(end_hi)
         lo_nan |= np.isnan(end_lo)
-    wc_lo, wc_hi = ratio_of(corner_lo), ratio_of(corner_hi)
+        del end_hi, end_lo
+        it["low"] = it["high"] = it["nominal"] = None  # the corners hold what is still needed
+    wc_lo = ratio_of(corner_lo)
+    del corner_lo
+    wc_hi = ratio_of(corner_hi)
+    del corner_hi
     wc_hi = np.where(hi_nan, np.nan, np.where(hi_inf, np.inf, np.where(np.isfinite(wc_hi), wc_hi, np.nan)))
     wc_lo = np.where(lo_nan, np.nan, np.where(lo_inf, np.inf, np.where(np.isfinite(wc_lo), wc_lo, np.nan)))
-    rss_lo = 1 - np.sqrt(np.sum(np.square(lows), axis=0))
-    rss_hi = 1 + np.sqrt(np.sum(np.square(highs), axis=0))
+    rss_lo = 1 - np.sqrt(sq_lo)
+    rss_hi = 1 + np.sqrt(sq_hi)
+    del sq_lo, sq_hi
     ratio = problem.y / base
-    if problem.steady_rows is not None:  # a trace: only the steady bins (the signed torque crosses zero there)
-        sel = problem.steady_rows
+    if steady is not None:  # a trace: only the steady bins (the signed torque crosses zero there)
+        sel = steady
         ratio, wc_lo, wc_hi, rss_lo, rss_hi = ratio[sel], wc_lo[sel], wc_hi[sel], rss_lo[sel], rss_hi[sel]
         for (key, v), lo_k, hi_k in zip(per.items(), ends_lo, ends_hi):
             v.update(low_ratio=_mean_or_none(lo_k[sel]), high_ratio=_mean_or_none(hi_k[sel]))
@@ -567,10 +606,11 @@ def compare(problem: Problem) -> dict[str, Any]:
     worst = [{"line": problem.lines[i], "measured_Nm": float(problem.y[i]), "predicted_Nm": float(pred[i]),
               "error_Nm": float(err[i]), "error_pct": float(pct[i]) if np.isfinite(pct[i]) else None}
              for i in order]
-    band = uncertainty_band(problem)
-    trends = [f for f in struct.findings if f["test"] == "kruskal"]
     # a trace's prediction (bins) carries no per-row inputs
     lost = int(np.count_nonzero(np.broadcast_to(preload_lost(getattr(ev, "inputs", None) or {}), pred.shape)))
+    del ev  # ~20 arrays of the rows' size: not held while the band evaluates the model again
+    band = uncertainty_band(problem)
+    trends = [f for f in struct.findings if f["test"] == "kruskal"]
     lost_note = [lost_preload_warning(lost, problem.n, "rows", effects=problem.joint.effects)] if lost else []
     return {
         **problem.summary(), "metrics": m, "fitness": fitness.to_dict(), "structure": struct.to_dict(),

@@ -443,6 +443,24 @@ class Problem:
             self._predictions[key] = Predicted(ev.torque_Nm)
         return ev
 
+    def forget_contacts(self) -> None:
+        """Drop the kept contact states (each ~20 arrays of the rows' size); :meth:`predict` solves again."""
+        self._contacts.clear()
+
+    def predict_rows(self, settings: Sequence[EffectSetting], inputs: dict, rows: slice) -> np.ndarray:
+        """The torque [N*m] of the rows ``rows`` only, ``inputs`` and the settings' parameters given for them.
+
+        The numbers of :meth:`predict` on those rows (the model is evaluated row by row); nothing is
+        kept, so a caller evaluating 10^6 rows in blocks holds one block's intermediate arrays at a
+        time (the ``[uncertainty]`` band of ``compare``).
+        """
+        n = len(range(*rows.indices(self.n)))
+        inputs = {k: (np.full(1, np.asarray(v, dtype=float).flat[0]) if k not in self.data.overrides and np.ndim(v)
+                      and np.all(np.asarray(v) == np.asarray(v).flat[0]) else v) for k, v in inputs.items()}
+        ev = evaluate(inputs, effects=settings, **self.joint.model_options,
+                      conditions={k: v[rows] for k, v in self.conditions.items()})
+        return np.broadcast_to(np.asarray(ev.torque_Nm, dtype=float), (n,))
+
     def metrics(self, pred: np.ndarray) -> dict[str, Any]:
         """Error metrics of a prediction, ``error = predicted - measured`` [N*m and %] (:func:`metrics`)."""
         return metrics(self.y, pred)
