@@ -91,3 +91,30 @@ def test_affine_band_declines_few_values_and_non_band_forms():
     assert C._affine_band(key, None, "10%", few, valid, parse_distribution, []) is None
     many = np.linspace(50, 200, 200)
     assert C._affine_band(key, None, {"dist": "normal", "sd": "5%"}, many, valid, parse_distribution, []) is None
+
+
+def test_the_band_in_row_blocks_equals_the_band_of_all_rows(tmp_path, monkeypatch):
+    """compare's [uncertainty] band on a long table is evaluated in row blocks: the same document."""
+    monkeypatch.chdir(__import__("pathlib").Path(__file__).parents[1])
+    rng = np.random.default_rng(4)
+    n = 700
+    cols = {"axial_preload_N": rng.uniform(20, 400, n), "speed_deg_s": rng.uniform(0.1, 10, n),
+            "temperature_C": rng.uniform(-10, 50, n), "rotation_deg": rng.uniform(0.001, 5, n)}
+    cols["torque_Nm"] = load_joint(HINGE).evaluate({"axial_preload_N": cols["axial_preload_N"]}).torque_Nm \
+        * (1 + 0.05 * rng.normal(size=n))
+    path = tmp_path / "t.csv"
+    with open(path, "w") as fh:
+        fh.write(",".join(cols) + "\n")
+        np.savetxt(fh, np.column_stack(list(cols.values())), fmt="%.8g", delimiter=",")
+
+    def run():
+        res = CliRunner().invoke(app, ["compare", HINGE, str(path), "--json"])
+        assert res.exit_code == 0, res.stderr
+        return json.loads(res.stdout)
+
+    whole = run()
+    assert whole["band_Nm"]["parameters"].keys() == {"axial_preload_N", "sliding_mu"}
+    monkeypatch.setattr(C, "BAND_BLOCK_ROWS", 64)  # 11 blocks, the last one short
+    blocked = run()
+    assert blocked["band_Nm"] == whole["band_Nm"]
+    assert blocked == whole
