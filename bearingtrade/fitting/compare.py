@@ -333,6 +333,11 @@ def _rows_of(v, n: int, rows: slice):
     return v[rows] if np.ndim(v) and np.shape(v)[0] == n else v
 
 
+def _blocked(problem: Problem) -> bool:
+    """Whether the model is evaluated again in row blocks (a long table of a plain :class:`Problem`)."""
+    return problem.n > BAND_BLOCK_ROWS and type(problem) is Problem
+
+
 def _predictor(problem: Problem, settings):
     """Torque ratio to ``base`` with one quantity (an input or ``effect.param``) set to ``value`` per row.
 
@@ -342,7 +347,7 @@ def _predictor(problem: Problem, settings):
     """
     base = np.asarray(problem.predict(settings).torque_Nm, dtype=float)
     n = problem.n
-    blocked = n > BAND_BLOCK_ROWS and type(problem) is Problem
+    blocked = _blocked(problem)
     if blocked:  # the blocks keep no contact state: the one kept for all rows (~100 MiB at 10^6) is not needed
         problem.forget_contacts()
 
@@ -591,6 +596,11 @@ def compare(problem: Problem) -> dict[str, Any]:
     """The model as configured against the data: metrics, noise floor, lack of fit, structure, outliers."""
     ev = problem.predict(problem.joint.effects)
     pred = np.asarray(ev.torque_Nm, dtype=float)
+    # a trace's prediction (bins) carries no per-row inputs
+    lost = int(np.count_nonzero(np.broadcast_to(preload_lost(getattr(ev, "inputs", None) or {}), pred.shape)))
+    del ev  # ~20 arrays of the rows' size; the prediction itself is kept by the problem
+    if _blocked(problem):  # nothing below solves the contact for all rows again (the band works in blocks)
+        problem.forget_contacts()
     m = problem.metrics(pred)
     rss = problem.rss(pred)
     k_fitted, fitted_note = fitted_to_these_data(problem)
@@ -606,9 +616,6 @@ def compare(problem: Problem) -> dict[str, Any]:
     worst = [{"line": problem.lines[i], "measured_Nm": float(problem.y[i]), "predicted_Nm": float(pred[i]),
               "error_Nm": float(err[i]), "error_pct": float(pct[i]) if np.isfinite(pct[i]) else None}
              for i in order]
-    # a trace's prediction (bins) carries no per-row inputs
-    lost = int(np.count_nonzero(np.broadcast_to(preload_lost(getattr(ev, "inputs", None) or {}), pred.shape)))
-    del ev  # ~20 arrays of the rows' size: not held while the band evaluates the model again
     band = uncertainty_band(problem)
     trends = [f for f in struct.findings if f["test"] == "kruskal"]
     lost_note = [lost_preload_warning(lost, problem.n, "rows", effects=problem.joint.effects)] if lost else []
