@@ -249,7 +249,7 @@ def pitch_radius(values: Mapping[str, Any]) -> np.ndarray:
     """Radius of the ball-centre (pitch) circle ``R_p = R_i + r_b cos(beta)`` [m] (the free contact angle).
 
     The inner contact lies ``r_b`` from the ball centre along the contact line, at ``beta`` to the
-    radial plane (the same ``rho`` as :func:`bearingtrade.mechanics.bearing.pair_stiffness`).
+    radial plane (the same ``rho`` as :func:`bearingtrade.mechanics.stiffness.pair_stiffness`).
     """
     rb = np.asarray(values["ball_radius_m"], dtype=float)
     return np.asarray(values["inner_race_radius_m"], dtype=float) + rb * np.cos(

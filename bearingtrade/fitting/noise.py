@@ -47,6 +47,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import ConfigError
+from ..formats import fmt_p  # noqa: F401  (one p format for every layer; the CLI imports it from here too)
 from ..model.joint import DeclaredNoise
 from ..units import NM_PER_LBFIN, NM_PER_OZIN, torque_magnitude_error
 
@@ -72,15 +73,6 @@ UNIT_FACTORS = {
 UNIT_FAR_FROM_ONE = 3.0
 #: Smallest cos(theta) used for breakaway-angle weights (an angle of 90 deg would give zero scatter).
 MIN_COS_BREAKAWAY = math.sin(math.radians(1.0))
-
-
-def fmt_p(p: float | None) -> str:
-    """A p-value for people: 2 significant digits, and '< 1e-300' rather than a bare 0."""
-    if p is None:
-        return "-"
-    if p < 1e-300:
-        return "< 1e-300"
-    return f"{p:.2g}"
 
 
 # ----------------------------------------------------------------------------- declared uncertainty
@@ -286,10 +278,10 @@ def check_declared_against_replicates(pe: PureError) -> str | None:
     ratio = math.sqrt(pe.ss / pe.dof)
     if special.chdtrc(pe.dof, pe.ss) < LACK_OF_FIT_ALPHA:
         return (f"the replicates scatter {ratio:.2f} times the stated uncertainty (pure error on {pe.dof} degrees "
-                f"of freedom, p = {special.chdtrc(pe.dof, pe.ss):.2g}): the stated uncertainty is too small")
+                f"of freedom, p = {fmt_p(special.chdtrc(pe.dof, pe.ss))}): the stated uncertainty is too small")
     if special.chdtr(pe.dof, pe.ss) < LACK_OF_FIT_ALPHA:
         return (f"the replicates scatter only {ratio:.2f} times the stated uncertainty (p = "
-                f"{special.chdtr(pe.dof, pe.ss):.2g}): the stated uncertainty is larger than the noise, so "
+                f"{fmt_p(special.chdtr(pe.dof, pe.ss))}): the stated uncertainty is larger than the noise, so "
                 f"goodness-of-fit tests against it are weak")
     return None
 
