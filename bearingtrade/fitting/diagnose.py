@@ -35,7 +35,7 @@ from . import noise as noise_mod
 from .compare import SETTLE_NOISE, row_table, structure, structure_clause
 from .fit import FitResult, cross_validated_rmse, cv_groups, fit, free_input_candidates
 from .model_form import SOURCE as MODEL_FORM_SOURCE, model_form_candidates
-from .problem import Problem
+from .problem import WARM_START_SUBSAMPLE, Problem
 from .proposals import needs_search, not_searched, propose, sentence as proposal_sentence
 
 EVIDENCE_STRONG = 6.0
@@ -44,6 +44,12 @@ EVIDENCE_VERY_STRONG = 10.0
 CV_CANDIDATES = 3
 #: Pairs are fitted among this many leading single candidates (with parameters, not model forms).
 PAIR_CANDIDATES = 4
+#: Above this many rows the pairs (and the second effects on top of the best one) are first ranked on the
+#: seeded subsample of WARM_START_SUBSAMPLE rows that warm-starts every fit; only the PAIR_FULL_FITS best
+#: are then fitted on all rows and scored with the singles (a 10^6-row table would otherwise cost a dozen
+#: full two-effect fits: ~100 s where the singles take ~10 s).
+PAIR_SCREEN_ROWS = 2 ** 15
+PAIR_FULL_FITS = 2
 EVIDENCE_TEXT = ("BIC (Schwarz); delta_bic = BIC - BIC of the best candidate; bic_vs_none < 0 means better than "
                  "adding nothing; a difference of 6 is strong evidence, 10 very strong")
 
@@ -431,17 +437,38 @@ def _pairs(problem: Problem, refit_existing, results) -> list[tuple[Effect, Effe
     pair and a single effect are ranked on one scale. Pairs the data cannot determine are left out.
     """
     lead = [e for e, r in results if r.k > 0 and e.source != MODEL_FORM_SOURCE][:PAIR_CANDIDATES]
+    todo = [(a, b) for i, a in enumerate(lead) for b in lead[i + 1:]]
+    todo = _screened(problem, refit_existing, todo)
     out = []
-    for i, a in enumerate(lead):
-        for b in lead[i + 1:]:
-            try:
-                r = fit(problem, refit_existing + [a, b])
-            except FitError:
-                continue
-            if r.unidentifiable or problem.n <= r.k:
-                continue
-            out.append((a, b, r))
+    for a, b in todo:
+        try:
+            r = fit(problem, refit_existing + [a, b])
+        except FitError:
+            continue
+        if r.unidentifiable or problem.n <= r.k:
+            continue
+        out.append((a, b, r))
     return out
+
+
+def _screened(problem: Problem, refit_existing, todo: list[tuple[Effect, Effect]]) -> list[tuple[Effect, Effect]]:
+    """The pairs worth a fit on all rows: all of them on a table of up to PAIR_SCREEN_ROWS rows; on a larger
+    one the PAIR_FULL_FITS best by BIC on the seeded warm-start subsample (the same rows for every pair)."""
+    if problem.n <= PAIR_SCREEN_ROWS or len(todo) <= PAIR_FULL_FITS:
+        return todo
+    sub = problem.warm_start_problem(PAIR_SCREEN_ROWS, WARM_START_SUBSAMPLE)
+    if sub is None:
+        return todo
+    ranked = []
+    for a, b in todo:
+        try:
+            r = fit(sub, refit_existing + [a, b])
+        except FitError:
+            continue
+        if not r.unidentifiable:
+            ranked.append((r.bic, a, b))
+    ranked.sort(key=lambda t: t[0])
+    return [(a, b) for _, a, b in ranked[:PAIR_FULL_FITS]]
 
 
 def _pair_row(problem: Problem, a: Effect, b: Effect, r: FitResult, null: FitResult, results) -> dict[str, Any]:
@@ -529,6 +556,9 @@ def _second_effect(problem: Problem, refit_existing, best_eff: Effect, best: Fit
     ``scored``: pairs already fitted (and scaled) by :func:`_pairs`, reused rather than fitted again.
     """
     known = {frozenset((a.name, b.name)): r for a, b, r in scored}
+    fresh = [(best_eff, e) for e in others if frozenset((best_eff.name, e.name)) not in known]
+    keep = {e.name for _, e in _screened(problem, refit_existing, fresh)}
+    others = [e for e in others if frozenset((best_eff.name, e.name)) in known or e.name in keep]
     pairs = []
     for eff in others:
         r = known.get(frozenset((best_eff.name, eff.name)))
