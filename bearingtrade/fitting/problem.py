@@ -332,8 +332,10 @@ class Problem:
         else:
             why = "and no setting is repeated"
             cols = {k: v for k, v in self.columns.items() if k not in self.index_columns}
-            blocking = rows_mod.blocking_columns(cols, self.n, [k for k in cols if k in data.conditions]) \
-                if self.n > 1 else []
+            cands = [k for k in cols if k in data.conditions]
+            if len(cands) > rows_mod.BLOCKING_MAX_CANDIDATES:  # a wide file of logged channels: each candidate
+                cands = [k for k in cands if k in CONDITIONS]   # costs a grouping of all columns, so only the
+            blocking = rows_mod.blocking_columns(cols, self.n, cands) if self.n > 1 else []  # model's conditions
             if blocking:
                 why = (f"and no setting is repeated: {', '.join(repr(b) for b in blocking)} "
                        f"{'differs' if len(blocking) == 1 else 'differ'} between otherwise identical rows "

@@ -98,6 +98,10 @@ def within_tolerance(values: np.ndarray, tol: float) -> np.ndarray:
 #: A column "differs slightly" between otherwise identical rows when its spread there is at most this
 #: share of its largest magnitude (a temperature logged to 0.1 degC at each reading near 22 degC).
 SLIGHT_SHARE = 0.05
+#: With more candidate columns than this (a wide file of logged channels) only the conditions the model and
+#: its effects know are tried: each try groups the rows by every other column, so all of 3000 would cost
+#: 3000 x 3000 column passes (98 s for compare on a 40-row file).
+BLOCKING_MAX_CANDIDATES = 20
 
 
 def blocking_columns(columns: Mapping[str, np.ndarray], n: int, candidates=None) -> list[str]:
