@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run test browser plots report bench readme clean
+.PHONY: install run test browser plots report bench readme docs clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -54,8 +54,8 @@ plots: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bench.py
 
-# rerun every command the README shows and write its output (and pictures) back
-readme: $(STAMP)
+# rerun every command the README and docs/ pages show and write its output (and pictures) back
+readme docs: $(STAMP)
 	$(PY) docs/readme_outputs.py
 
 clean:

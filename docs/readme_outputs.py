@@ -1,6 +1,7 @@
-"""Regenerate (or check) every command output shown in the README, from the tool itself.
+"""Regenerate (or check) every command output shown in the README and the docs pages, from the tool itself.
 
-A README block that starts with ``<!-- output -->`` on the line before a ```` ```console ````
+The pages are README.md and every ``docs/*.md``, each processed on its own, in that order (a page's
+steps may read what its own earlier steps wrote, never another page's). A block that starts with ``<!-- output -->`` on the line before a ```` ```console ````
 fence is rerun: each line that starts with ``$ `` is a shell command, run from the repository's
 root in an 80-column terminal (``COLUMNS=80``, no colour) with ``.venv/bin`` first on PATH, and
 the lines after it, up to the next ``$ `` line or the closing fence, are replaced with what it
@@ -10,10 +11,11 @@ an earlier one wrote (``fit --write``); their scratch files live in ``plots/`` (
 the README's own ``mkdir -p plots`` makes. Each command runs in plain ``bash -c`` (no ``pipefail``),
 as in a user's shell, so ``$?`` after a pipe is the last command's status there too.
 
-    python docs/readme_outputs.py           # rewrite README.md in place (and the pictures it names)
+    python docs/readme_outputs.py           # rewrite README.md and docs/*.md in place (and the pictures they name)
     python docs/readme_outputs.py --check   # exit 1 and show a diff if any block is stale
+    python docs/readme_outputs.py docs/measurements.md   # one page only
 
-Only this script writes the README's outputs, so what the README shows is what the tool printed.
+Only this script writes the pages' outputs, so what they show is what the tool printed.
 """
 from __future__ import annotations
 
@@ -63,19 +65,33 @@ def regenerate(text: str) -> str:
     return "\n".join(out)
 
 
+def pages(argv: list[str]) -> list[Path]:
+    """The pages named on the command line, or README.md and every docs page."""
+    named = [ROOT / a for a in argv if not a.startswith("-")]
+    return named or [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+
 def main(argv: list[str]) -> int:
-    readme = ROOT / "README.md"
-    old = readme.read_text(encoding="utf-8")
-    new = regenerate(old)
-    if "--check" in argv:
+    (ROOT / "plots").mkdir(exist_ok=True)  # the scratch folder every page's steps may write to
+    stale = 0
+    for page in pages(argv):
+        name = str(page.relative_to(ROOT))
+        old = page.read_text(encoding="utf-8")
+        if MARK not in old:
+            continue
+        new = regenerate(old)
+        if "--check" in argv:
+            if new != old:
+                sys.stdout.writelines(difflib.unified_diff(old.splitlines(True), new.splitlines(True), name,
+                                                           f"{name} (regenerated)"))
+                stale += 1
+            continue
         if new != old:
-            sys.stdout.writelines(difflib.unified_diff(old.splitlines(True), new.splitlines(True), "README.md",
-                                                       "README.md (regenerated)"))
-            return 1
-        print("README outputs are current")
-        return 0
-    readme.write_text(new, encoding="utf-8")
-    print("README.md outputs regenerated" if new != old else "README.md outputs unchanged")
+            page.write_text(new, encoding="utf-8")
+        print(f"{name}: outputs {'regenerated' if new != old else 'unchanged'}")
+    if "--check" in argv:
+        print(f"{stale} page(s) stale" if stale else "every page's outputs are current")
+        return 1 if stale else 0
     return 0
 
 
