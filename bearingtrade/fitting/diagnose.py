@@ -439,16 +439,17 @@ def _pairs(problem: Problem, refit_existing, results) -> list[tuple[Effect, Effe
     lead = [e for e, r in results if r.k > 0 and e.source != MODEL_FORM_SOURCE][:PAIR_CANDIDATES]
     todo = [(a, b) for i, a in enumerate(lead) for b in lead[i + 1:]]
     todo = _screened(problem, refit_existing, todo)
-    out = []
-    for a, b in todo:
-        try:
-            r = fit(problem, refit_existing + [a, b])
-        except FitError:
-            continue
-        if r.unidentifiable or problem.n <= r.k:
-            continue
-        out.append((a, b, r))
-    return out
+    fitted = [(a, b, _fit_pair(problem, refit_existing, a, b)) for a, b in todo]
+    return [(a, b, r) for a, b, r in fitted if r is not None and problem.n > r.k]
+
+
+def _fit_pair(problem: Problem, refit_existing, a: Effect, b: Effect) -> FitResult | None:
+    """Two effects fitted together on ``problem``; None when the fit fails or the data cannot determine it."""
+    try:
+        r = fit(problem, refit_existing + [a, b])
+    except FitError:
+        return None
+    return None if r.unidentifiable else r
 
 
 def _screened(problem: Problem, refit_existing, todo: list[tuple[Effect, Effect]]) -> list[tuple[Effect, Effect]]:
@@ -459,15 +460,8 @@ def _screened(problem: Problem, refit_existing, todo: list[tuple[Effect, Effect]
     sub = problem.warm_start_problem(PAIR_SCREEN_ROWS, WARM_START_SUBSAMPLE)
     if sub is None:
         return todo
-    ranked = []
-    for a, b in todo:
-        try:
-            r = fit(sub, refit_existing + [a, b])
-        except FitError:
-            continue
-        if not r.unidentifiable:
-            ranked.append((r.bic, a, b))
-    ranked.sort(key=lambda t: t[0])
+    ranked = sorted(((r.bic, a, b) for a, b in todo if (r := _fit_pair(sub, refit_existing, a, b)) is not None),
+                    key=lambda t: t[0])
     return [(a, b) for _, a, b in ranked[:PAIR_FULL_FITS]]
 
 

@@ -62,12 +62,8 @@ Holm, S. (1979). A simple sequentially rejective multiple test procedure.
     Scandinavian Journal of Statistics 6, 65-70.
 Kruskal, W. H. & Wallis, W. A. (1952). Use of ranks in one-criterion variance analysis.
     JASA 47, 583-621.
-Press, W. H. & Rybicki, G. B. (1989). Fast algorithm for spectral analysis of unevenly
-    sampled data. ApJ 338, 277-280 (FFT evaluation of the periodogram sums).
-VanderPlas, J. T. (2018). Understanding the Lomb-Scargle periodogram. ApJS 236, 16
-    (frequency grid: spacing 1/(5 x span)).
-Zechmeister, M. & Kuerster, M. (2009). The generalised Lomb-Scargle periodogram.
-    A&A 496, 577-584 (Eqs. 4-20: floating mean, normalized power).
+The periodogram's own references (Baluev 2008, Press & Rybicki 1989, VanderPlas 2018, Zechmeister &
+Kuerster 2009) are given, with the equations used, in :mod:`bearingtrade.fitting.structure.periodogram`.
 """
 
 from __future__ import annotations
