@@ -132,8 +132,11 @@ class Result:
                 _wrap(f"noise floor: {self.noise}")] + [_wrap(f"note: {n}") for n in self.notes]
 
     def report(self) -> str:
-        """The report as plain text (no colour, wrapped at :data:`REPORT_WIDTH` columns)."""
-        raise NotImplementedError  # pragma: no cover (each result kind writes its own)
+        """The report as plain text (no colour, wrapped at :data:`REPORT_WIDTH` columns).
+
+        Here the lines every kind opens with; each result kind adds its own figures.
+        """
+        return "\n".join(self._head())
 
     def __str__(self) -> str:
         return self.report()
