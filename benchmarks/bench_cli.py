@@ -36,6 +36,9 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).parent))
+from bench_traces import _write_table as write_table  # noqa: E402  (the same 10^6-row table)
+
 ROOT = Path(__file__).resolve().parents[1]
 HINGE = str(ROOT / "configs" / "hinge.toml")
 ROWS = 1_000_000
@@ -86,16 +89,6 @@ def paired(cmd: list[str], ref: list[str], runs: int, stdout=None, warmup: bool 
             "ratio": med(x["wall"] / y["wall"] for x, y in zip(a, b)),
             "cpu_ratio": med(x["cpu"] / y["cpu"] for x, y in zip(a, b)),
             "exit": sorted({r["rc"] for r in a}), "runs": runs}
-
-
-def write_table(path: Path, rows: int) -> None:
-    rng = np.random.default_rng(0)
-    cols = {"axial_preload_N": rng.uniform(20, 400, rows), "speed_deg_s": rng.uniform(0.1, 10, rows),
-            "temperature_C": rng.uniform(-10, 50, rows), "rotation_deg": rng.uniform(0.001, 5, rows),
-            "torque_Nm": rng.uniform(1e-3, 5e-3, rows)}
-    with open(path, "w") as fh:
-        fh.write(",".join(cols) + "\n")
-        np.savetxt(fh, np.column_stack(list(cols.values())), fmt="%.8g", delimiter=",")
 
 
 def write_trace(path: Path, rows: int) -> None:
