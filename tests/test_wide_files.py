@@ -118,3 +118,56 @@ def test_the_band_in_row_blocks_equals_the_band_of_all_rows(tmp_path, monkeypatc
     blocked = run()
     assert blocked["band_Nm"] == whole["band_Nm"]
     assert blocked == whole
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_proposal_search_takes_the_screened_columns_and_finds_the_planted_channel(tmp_path, seed, monkeypatch):
+    """300 channels: the grammar is built on the model's columns + MAX_OTHER_COLUMNS screened ones (not ~1500
+    one-column terms and 45 000 products), says which it left out, and still proposes the planted ch17 term."""
+    monkeypatch.chdir(__import__("pathlib").Path(__file__).parents[1])
+    _wide(tmp_path / "w.csv", seed)
+    res = CliRunner().invoke(app, ["diagnose", HINGE, str(tmp_path / "w.csv"), "--sigma", "2%", "--json"])
+    assert res.exit_code == 0, res.stderr
+    p = json.loads(res.stdout)["proposals"]
+    assert p["searched"] and len(p["screened_out"]) == 300 - MAX_OTHER_COLUMNS and "ch17" not in p["screened_out"]
+    assert "not searched" in p["note"] and "--max-columns" in p["note"]
+    searched = {f"ch{i}" for i in range(300)} - set(p["screened_out"])
+    assert all(set(x["columns"]) <= searched | {"axial_preload_N"} for x in p["proposals"])
+    # one-column terms on 21 columns plus products of pairs among them: far fewer than the file's 45 000 pairs
+    assert p["tried"] <= 6 * (MAX_OTHER_COLUMNS + 1) + (MAX_OTHER_COLUMNS + 1) * MAX_OTHER_COLUMNS // 2
+    best = p["proposals"][0]
+    assert best["columns"] == ["ch17"] and best["reaches_noise"]
+
+
+def test_an_effect_is_handed_the_columns_it_declares_not_every_channel(tmp_path, monkeypatch):
+    """ctx.conditions: the known conditions and the declared needs; an undeclared read is a clear plug-in error."""
+    monkeypatch.chdir(__import__("pathlib").Path(__file__).parents[1])
+    from bearingtrade.effects import CONDITIONS
+    from bearingtrade.fitting.factory import problem_for
+    _wide(tmp_path / "w.csv", 4, channels=50)
+    rows = (tmp_path / "w.csv").read_text().splitlines()
+    (tmp_path / "t.csv").write_text("\n".join([rows[0] + ",temperature_C"]
+                                              + [r + f",{20 + i % 3}" for i, r in enumerate(rows[1:])]) + "\n")
+    plug = tmp_path / "p.py"
+    plug.write_text(
+        "from bearingtrade import Param, effect\n"
+        "@effect(kind='torque', needs=('ch3',), physics='a channel', formula='T = c ch3',\n"
+        "        params={'c_Nm': Param(0.0, 'N*m', (-1.0, 1.0), 1e-4, 'c')})\n"
+        "def uses_ch3(ctx, c_Nm):\n    return c_Nm * ctx.conditions['ch3']\n"
+        "@effect(kind='torque', physics='reads a channel it does not declare', formula='T = c ch4',\n"
+        "        params={'c_Nm': Param(0.0, 'N*m', (-1.0, 1.0), 1e-4, 'c')})\n"
+        "def sneaky(ctx, c_Nm):\n    return c_Nm * ctx.conditions['ch4']\n")
+    joint = load_joint(HINGE, plugins=[plug])
+    from bearingtrade import read_measurements
+    prob = problem_for(joint, read_measurements(tmp_path / "t.csv", joint))
+    from bearingtrade.effects import EffectSetting
+    s3 = EffectSetting(joint.registry["uses_ch3"], {"c_Nm": 1e-4})
+    got = prob.conditions_for([s3])
+    assert set(got) == {"ch3"} | (set(CONDITIONS) & set(prob.conditions)) and "temperature_C" in got
+    np.testing.assert_allclose(prob.predict([s3]).torque_Nm - prob.predict([]).torque_Nm,
+                               1e-4 * prob.conditions["ch3"], rtol=1e-9, atol=1e-16)  # a sum of two torques
+    res = CliRunner().invoke(app, ["fit", HINGE, str(tmp_path / "t.csv"), "--plugin", str(plug), "--with", "sneaky",
+                                   "--sigma", "2%"])
+    assert res.exit_code == 2
+    msg = " ".join(res.stderr.split())
+    assert "sneaky" in msg and "KeyError 'ch4'" in msg and "needs=('ch4',)" in msg and "Traceback" not in msg

@@ -441,6 +441,8 @@ def _print_proposals(con, result: dict) -> None:
     if not result.get("searched"):
         return
     props = result["proposals"]
+    if result.get("note"):
+        say(con, f"proposals: {result['note']}", "dim")
     if not props:
         say(con, f"proposals: none of the {result['tried']} grammar terms tried beats {result['library_answer']} "
             f"({result['rule']})", "dim")

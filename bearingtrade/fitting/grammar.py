@@ -38,6 +38,7 @@ import numpy as np
 
 from ..effects import CONDITIONS, INF
 from ..spec import INPUTS, unit_of
+from .screen import MAX_OTHER_COLUMNS, screen_columns
 
 #: A harmonic is proposed only when the angle's span holds at least this many of its cycles.
 MIN_CYCLES = 2.0
@@ -114,16 +115,33 @@ def _reference(col: str, x: np.ndarray) -> float:
     return float(np.median(x))
 
 
-def terms_for(problem, residual_Nm: np.ndarray) -> list[dict[str, Any]]:
+def search_columns(problem, residual_Nm: np.ndarray) -> tuple[dict[str, np.ndarray], list[str]]:
+    """The numeric columns the grammar builds terms on, and the ones screened out (best-ranked first).
+
+    Every column the model or an effect reads, plus at most ``problem.max_other_columns`` (default
+    :data:`~bearingtrade.fitting.screen.MAX_OTHER_COLUMNS`) others, those most rank-correlated with the
+    residual: the same screen as the residual-structure tests (:mod:`bearingtrade.fitting.screen`). A
+    file with 3000 logged channels would otherwise ask for ~15 000 one-column terms and 4.5 million
+    products, each a fit.
+    """
+    numeric = {c: np.asarray(v, dtype=float) for c, v in problem.columns.items()
+               if np.unique(v).size >= 2 and np.all(np.isfinite(v))}
+    cap = getattr(problem, "max_other_columns", MAX_OTHER_COLUMNS)
+    return screen_columns(numeric, residual_Nm, problem.inputs, cap)
+
+
+def terms_for(problem, residual_Nm: np.ndarray, numeric: dict[str, np.ndarray] | None = None
+              ) -> list[dict[str, Any]]:
     """Every term of the grammar these data can determine, with starting values from the residual [N*m].
 
     ``residual_Nm`` is measured - predicted of the model the search starts from; it only sets
     starting values and the harmonic order, never the fit (each term is fitted in the model).
+    ``numeric``: the columns to build terms on (default :func:`search_columns`' kept columns).
     """
     n = problem.n
     scale_T = float(np.sqrt(np.mean(residual_Nm**2))) or float(np.mean(np.abs(problem.y))) * 1e-2 or 1e-6
-    numeric = {c: np.asarray(v, dtype=float) for c, v in problem.columns.items()
-               if np.unique(v).size >= 2 and np.all(np.isfinite(v))}
+    if numeric is None:
+        numeric = search_columns(problem, residual_Nm)[0]
     out: list[dict[str, Any]] = []
     mu0 = _level(problem, "sliding_mu", "mu0")
     alpha0 = _level(problem, "hysteresis_loss_factor", "alpha0")

@@ -463,6 +463,17 @@ class Problem:
             self.label_indicators.append(key)
         return True
 
+    def conditions_for(self, settings: Sequence[EffectSetting]) -> dict[str, np.ndarray]:
+        """The condition columns an evaluation with ``settings`` hands its effects (``ctx.conditions``).
+
+        The known conditions (:data:`bearingtrade.effects.CONDITIONS`) the data or the joint give, and
+        every other column an effect switched on declares in its ``needs``; not the rest of a wide
+        file's logged channels: 3000 of them, broadcast at every evaluation, made one 40-row fit cost
+        ~7 ms instead of ~1 ms. An effect reads what it declares (see docs/effects.md).
+        """
+        wanted = {need for s in settings for need in s.effect.needs}
+        return {k: v for k, v in self.conditions.items() if k in CONDITIONS or k in wanted}
+
     def predict(self, settings: Sequence[EffectSetting], inputs: dict | None = None):
         """The model at every row: an :class:`~bearingtrade.model.Evaluation` whose ``torque_Nm`` has n values
         (a kept prediction returns a :class:`Predicted`, with ``torque_Nm`` only).
@@ -483,7 +494,7 @@ class Problem:
             # a row-constant input as one element (an array still: invalid values are marked, not raised)
             inputs = {k: (np.full(1, np.asarray(v, dtype=float).flat[0]) if k not in self.data.overrides and np.ndim(v)
                           and np.all(np.asarray(v) == np.asarray(v).flat[0]) else v) for k, v in inputs.items()}
-        ev = evaluate(inputs, effects=settings, **self.joint.model_options, conditions=self.conditions,
+        ev = evaluate(inputs, effects=settings, **self.joint.model_options, conditions=self.conditions_for(settings),
                       contact_cache=self._contacts)
         if np.shape(ev.torque_Nm) != (self.n,):
             import dataclasses
@@ -510,7 +521,7 @@ class Problem:
         inputs = {k: (np.full(1, np.asarray(v, dtype=float).flat[0]) if k not in self.data.overrides and np.ndim(v)
                       and np.all(np.asarray(v) == np.asarray(v).flat[0]) else v) for k, v in inputs.items()}
         ev = evaluate(inputs, effects=settings, **self.joint.model_options,
-                      conditions={k: v[rows] for k, v in self.conditions.items()})
+                      conditions={k: v[rows] for k, v in self.conditions_for(settings).items()})
         return np.broadcast_to(np.asarray(ev.torque_Nm, dtype=float), (n,))
 
     def metrics(self, pred: np.ndarray) -> dict[str, Any]:

@@ -33,7 +33,7 @@ import numpy as np
 from ..errors import BearingtradeError, FitError
 from .compare import structure
 from .fit import FitResult, fit
-from .grammar import build_effect, function_source, terms_for
+from .grammar import build_effect, function_source, search_columns, terms_for
 from .noise import DETECT_RATIO
 from .problem import Problem
 
@@ -138,7 +138,14 @@ def propose(problem: Problem, refit_existing, final: FitResult, final_label: str
     lib_cv = held_out_rmse(problem, final, folds)
     out["library_held_out_rmse_Nm"] = lib_cv
     fitted = []
-    for term in terms_for(problem, residual):
+    columns, screened_out = search_columns(problem, residual)
+    if screened_out:
+        shown = ", ".join(screened_out[:8]) + (f" and {len(screened_out) - 8} more" if len(screened_out) > 8 else "")
+        out["screened_out"] = screened_out
+        out["note"] = (f"terms were built on the columns the model and effects use plus the {len(columns)} column(s) "
+                       f"kept by the residual screen; {len(screened_out)} other column(s) were not searched ({shown}); "
+                       f"--max-columns raises the cap")
+    for term in terms_for(problem, residual, columns):
         while term["name"] in taken:
             term["name"] += "_2"
         for need in term["needs"]:

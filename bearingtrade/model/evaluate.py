@@ -458,6 +458,12 @@ def _call_effect(setting: EffectSetting, ctx: EffectContext):
     except Exception as exc:  # noqa: BLE001 - a user's effect that fails is the user's to fix
         import traceback
         line = traceback.extract_tb(exc.__traceback__)[-1]
+        key = exc.args[0] if isinstance(exc, KeyError) and exc.args else None
+        if isinstance(key, str) and key not in ctx.conditions and key not in ctx.inputs:
+            raise PluginError(f"effect {setting.name!r} ({setting.effect.source}:{line.lineno}) raised KeyError "
+                              f"{key!r} while it was evaluated; if it reads ctx.conditions[{key!r}], declare it: "
+                              f"needs=({key!r},) in @effect (an effect is handed the known conditions and the "
+                              f"columns it declares)") from None
         raise PluginError(f"effect {setting.name!r} ({setting.effect.source}:{line.lineno}) raised "
                           f"{type(exc).__name__} while it was evaluated: {exc}") from None
 
