@@ -31,25 +31,17 @@ from ..errors import FitError
 from ..model import evaluate
 from ..model.plausible import plausibility_notes
 from ..spec import unit_of
-from . import noise as noise_mod
 from .compare import SETTLE_NOISE, row_table, structure, structure_clause
 from .fit import FitResult, cross_validated_rmse, cv_groups, fit, free_input_candidates
-from .model_form import SOURCE as MODEL_FORM_SOURCE, model_form_candidates
-from .problem import WARM_START_SUBSAMPLE, Problem
+from .model_form import model_form_candidates
+from .outliers import listed_outliers, robust_inliers
+from .pairs import EVIDENCE_STRONG, best_pair, beyond_noise, fit_pairs, pair_row, second_effect
+from .problem import Problem
 from .proposals import needs_search, not_searched, propose, sentence as proposal_sentence
 
-EVIDENCE_STRONG = 6.0
 EVIDENCE_VERY_STRONG = 10.0
 #: Leading candidates that get a cross-validated RMSE.
 CV_CANDIDATES = 3
-#: Pairs are fitted among this many leading single candidates (with parameters, not model forms).
-PAIR_CANDIDATES = 4
-#: Above this many rows the pairs (and the second effects on top of the best one) are first ranked on the
-#: seeded subsample of WARM_START_SUBSAMPLE rows that warm-starts every fit; only the PAIR_FULL_FITS best
-#: are then fitted on all rows and scored with the singles (a 10^6-row table would otherwise cost a dozen
-#: full two-effect fits: ~100 s where the singles take ~10 s).
-PAIR_SCREEN_ROWS = 2 ** 15
-PAIR_FULL_FITS = 2
 EVIDENCE_TEXT = ("BIC (Schwarz); delta_bic = BIC - BIC of the best candidate; bic_vs_none < 0 means better than "
                  "adding nothing; a difference of 6 is strong evidence, 10 very strong")
 
@@ -135,126 +127,6 @@ def _separating_measurement(problem: Problem, a: FitResult, b: FitResult) -> dic
     return best
 
 
-def robust_f_scale(problem: Problem, existing) -> float:
-    """One noise sd in weighted units, for a robust loss: 1 with known sigma, the replicates' pure error,
-    else the robust scale of the residual of the model as configured."""
-    if problem.known_scale:
-        return 1.0
-    if problem.floor.pure is not None:  # robust: a gross reading in a replicate group inflates the pure error
-        return problem.floor.pure.robust_sd or math.sqrt(problem.floor.pure.variance)
-    w0 = problem.weighted(np.asarray(problem.predict(existing).torque_Nm, dtype=float))
-    return noise_mod.robust_scale(w0) or float(np.sqrt(np.mean(w0**2))) or 1.0
-
-
-def _z(problem: Problem, w: np.ndarray, inliers: np.ndarray, f_scale: float) -> np.ndarray:
-    if problem.known_scale or problem.floor.pure is not None:
-        return w / f_scale
-    s = noise_mod.robust_scale(w[inliers]) or f_scale
-    return w / s
-
-
-def robust_fit(problem: Problem, free, fixed, f_scale: float) -> tuple[np.ndarray, np.ndarray, int]:
-    """Outliers of one model by a robust fit: soft-L1 for the basin, then a forward search.
-
-    The soft-L1 fit (``least_squares(loss="soft_l1")``, scaled by one noise sd) finds the model's
-    basin without being dragged far by gross rows. Its influence is bounded, not zero, so 10-sigma
-    rows still pull it by about a sigma. So the outliers are then taken one at a time, worst
-    first, each time refitting by ordinary least squares on the rows left (a forward search in
-    the spirit of Rosner's generalized ESD, Technometrics 25 (1983) 165-172), and the search stops
-    when the worst remaining row is within the threshold. A row that the final fit puts back
-    within the threshold is not an outlier. Returns the outlier indices, the final predictions
-    for every row, and the number of fitted parameters.
-    """
-    r = fit(problem, free, fixed, loss="soft_l1", f_scale=f_scale)
-    names = {e for e, _ in r.fitted}
-    thr = noise_mod.outlier_threshold(problem.n, problem.scale_dof())
-    none = np.array([], dtype=int)
-    if problem.n < 5:
-        return none, r.predicted, r.k
-    cap = noise_mod.max_outliers(problem.n)
-    inliers = np.ones(problem.n, dtype=bool)
-    z = _z(problem, problem.weighted(r.predicted), inliers, f_scale)
-    if np.count_nonzero(np.abs(z) > thr) > cap:
-        return none, r.predicted, r.k  # a broad misfit, not a few gross rows
-    pred = r.predicted
-    settings = r.settings
-    for _ in range(cap + 1):
-        cand = np.where(inliers, np.abs(z), -np.inf)
-        worst = int(np.argmax(cand))
-        if cand[worst] <= thr:
-            break
-        if np.count_nonzero(~inliers) >= cap:
-            return none, r.predicted, r.k
-        inliers[worst] = False
-        if names:
-            rs = fit(problem.without(np.nonzero(~inliers)[0]), [x for x in settings if x.name in names],
-                     [x for x in settings if x.name not in names])
-            settings = rs.settings
-            pred = np.asarray(problem.predict(settings).torque_Nm, dtype=float)
-        z = _z(problem, problem.weighted(pred), inliers, f_scale)
-    out = np.nonzero(~inliers & (np.abs(z) > thr))[0]
-    return out, pred, r.k
-
-
-def robust_outliers(problem: Problem, free, fixed, f_scale: float, label: str) -> tuple[np.ndarray, dict, float]:
-    """Outliers of one model by :func:`robust_fit`, a JSON-ready description, and a robust cost.
-
-    The cost, the soft-L1 loss of the final residual plus ``k ln n``, compares models on the
-    bulk of the data.
-    """
-    idx, pred, k = robust_fit(problem, free, fixed, f_scale)
-    w = problem.weighted(pred)
-    inliers = np.ones(problem.n, dtype=bool)
-    inliers[idx] = False
-    z = _z(problem, w, inliers, f_scale)
-    cost = float(np.sum(2.0 * (np.sqrt(1.0 + (w / f_scale) ** 2) - 1.0))) + k * math.log(problem.n)
-    thr = noise_mod.outlier_threshold(problem.n, problem.scale_dof())
-    return idx, {"model": label, "method": "soft-L1 fit, then least squares on the rows within the threshold, "
-                 "repeated until the outlier set is stable", "f_scale": f_scale, "threshold_z": thr,
-                 "lines": [problem.lines[i] for i in idx], "z": [float(-z[i]) for i in idx]}, cost
-
-
-def listed_outliers(problem: Problem, result: FitResult) -> dict[str, Any]:
-    """Outlier rows of a fitted model, judged on a robust refit of the same free parameters.
-
-    A least-squares fit is pulled towards gross rows, which can hide them (masking) or make
-    good rows near them look bad (swamping); :func:`robust_fit` of the same free parameters
-    does not. Without free parameters the model is used as it is.
-    """
-    names = {e for e, _ in result.fitted}
-    if not names:
-        return problem.outliers(result.predicted)
-    free = [s for s in result.settings if s.name in names]
-    fixed = [s for s in result.settings if s.name not in names]
-    try:
-        idx, pred, _ = robust_fit(problem, free, fixed, robust_f_scale(problem, fixed + free))
-    except FitError:
-        return problem.outliers(result.predicted)
-    out = problem.outliers(pred, exclude=idx)
-    out["basis"] += ", residual of a robust refit"
-    return out
-
-
-def _robust_inliers(problem: Problem, usable: list[Effect], refit_existing, existing) -> tuple[np.ndarray, dict]:
-    """Outliers from the robust fit, among "add nothing" and each candidate, that best describes the bulk.
-
-    The model with the least robust cost plus ``k ln n`` wins; rows beyond the outlier threshold
-    of its residual are the outliers.
-    """
-    fs = robust_f_scale(problem, existing)
-    best = None
-    for eff in [None] + list(usable):
-        free = refit_existing + ([eff] if eff is not None else [])
-        try:
-            idx, info, cost = robust_outliers(problem, free, [] if free else existing, fs,
-                                              eff.name if eff is not None else "the model as configured")
-        except FitError:
-            continue
-        if best is None or cost < best[0]:
-            best = (cost, idx, info)
-    return best[1], best[2]
-
-
 def _cap(text: str) -> str:
     return text[:1].upper() + text[1:]
 
@@ -296,7 +168,7 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
     usable, skipped = usable + forms, skipped + forms_skipped
     robust_info = None
     if robust:
-        idx, robust_info = _robust_inliers(problem, usable, refit_existing, existing)
+        idx, robust_info = robust_inliers(problem, usable, refit_existing, existing)
         if idx.size:
             problem = problem.without(idx)
     null = fit(problem, refit_existing) if refit_existing else fit(problem, [], existing)
@@ -316,7 +188,7 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
             continue
         results.append((eff, r))
     results.sort(key=lambda er: er[1].bic)
-    pairs = [] if problem.n < 4 else _pairs(problem, refit_existing, results)
+    pairs = [] if problem.n < 4 else fit_pairs(problem, refit_existing, results)
     c_hat = _overdispersion(problem, null, results, pairs)
     if configured is not None and c_hat > 1.0:  # on the same (quasi-likelihood) scale as the others
         configured.bic = configured.rss / c_hat + configured.k * math.log(problem.n)
@@ -343,20 +215,22 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
             "plausibility": plausibility_notes({eff.name: own}, problem.joint.inputs, problem.joint.lubrication),
         })
 
+    for _, r in results:  # their Jacobians and residuals served the cross-validation (~2 arrays of n rows each)
+        r.jacobian = r.residual = None
     s_null = structure(problem, null.predicted, null.k)
     s_best = structure(problem, results[0][1].predicted, results[0][1].k) if results else s_null
     hint = problem.unit_hint(null.predicted)
-    follow = None
-    if results and not hint and null.bic - results[0][1].bic >= EVIDENCE_STRONG:
+    # a pair that beats every single effect is the verdict (its second member the follow-up): a second
+    # effect on top of the best single one is searched only without such a pair
+    pair = best_pair(problem, pairs, results, null) if not hint else None
+    follow = pair["follow"] if pair is not None else None
+    if pair is None and results and not hint and null.bic - results[0][1].bic >= EVIDENCE_STRONG:
         best_eff, best = results[0]
         tied = any(r.bic - best.bic < EVIDENCE_STRONG for _, r in results[1:])
-        if not tied and ((problem.floor.exists and (best.fitness.passes is False or _beyond_noise(best)))
+        if not tied and ((problem.floor.exists and (best.fitness.passes is False or beyond_noise(best)))
                          or s_best.any_significant):
-            follow = _second_effect(problem, refit_existing, best_eff, best, [e for e, _ in results[1:]], c_hat,
-                                    pairs)
-    pair = _best_pair(problem, pairs, results, null) if not hint else None
-    if pair is not None and follow is None:
-        follow = pair["follow"]
+            follow = second_effect(problem, refit_existing, best_eff, best, [e for e, _ in results[1:]], c_hat,
+                                   pairs)
     verdict = _verdict(problem, null, results, cands, s_null, s_best, hint, robust_info, cv_null, follow, c_hat,
                        retune, pair)
     final = verdict.pop("_final")
@@ -377,6 +251,7 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
     if retune is not None:  # the values of the model the verdict rests on (with the named effect, if any)
         retune["values"] = _retune_parts(retune, final)
         retune["text"] = _retune_sentence(retune, final) if retune["significant"] else ""
+    problem.forget_predictions()  # the robust refits solve their own contacts (each state ~20 arrays of n rows)
     outl = listed_outliers(problem, final)
     if outl["rows"] and not robust:
         verdict["message"] += (f" {len(outl['rows'])} row(s) are outliers of that model ({outl['rule']}): lines "
@@ -386,7 +261,7 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
         "baseline_rmse_Nm": float(np.sqrt(np.mean((baseline_pred - problem.y) ** 2))),
         "baseline_fitness": null.fitness.to_dict(), "baseline_bic": null.bic, "evidence_scale": c_hat,
         "existing_effects": [s.name for s in existing], "existing_refit": retune, "candidates": cands,
-        "pairs": [_pair_row(problem, a, b, r, null, results) for a, b, r in sorted(pairs, key=lambda t: t[2].bic)],
+        "pairs": [pair_row(problem, a, b, r, null, results) for a, b, r in sorted(pairs, key=lambda t: t[2].bic)],
         "best_pair": None if pair is None else {k: v for k, v in pair.items() if k not in ("follow", "fit", "first")},
         "skipped": skipped,
         "cross_validation": {"groups": groups_text, "n_groups": int(np.unique(groups).size),
@@ -399,12 +274,6 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
         "verdict": verdict, "proposals": proposals, "rows": row_table(problem, final.predicted, final.k, outl["index"]),
         "sigma_label": problem.sigma_label, "notes": problem.data.notes + problem.notes,
     }
-
-
-def _beyond_noise(r: FitResult) -> bool:
-    """A fit that leaves more than DETECT_RATIO times the noise, whether or not its lack-of-fit test rejects it."""
-    ratio = r.fitness.ratio_to_noise
-    return ratio is not None and math.isfinite(ratio) and ratio > noise_mod.DETECT_RATIO
 
 
 def _overdispersion(problem: Problem, null: FitResult, results, pairs=()) -> float:
@@ -428,76 +297,6 @@ def _overdispersion(problem: Problem, null: FitResult, results, pairs=()) -> flo
         for r in [null] + scored:
             r.bic = r.rss / c + r.k * math.log(problem.n)
     return c
-
-
-def _pairs(problem: Problem, refit_existing, results) -> list[tuple[Effect, Effect, FitResult]]:
-    """Every pair of the leading :data:`PAIR_CANDIDATES` single candidates that have parameters, fitted together.
-
-    Scored exactly as the singles are (the same BIC, later divided by the same overdispersion), so a
-    pair and a single effect are ranked on one scale. Pairs the data cannot determine are left out.
-    """
-    lead = [e for e, r in results if r.k > 0 and e.source != MODEL_FORM_SOURCE][:PAIR_CANDIDATES]
-    todo = [(a, b) for i, a in enumerate(lead) for b in lead[i + 1:]]
-    todo = _screened(problem, refit_existing, todo)
-    fitted = [(a, b, _fit_pair(problem, refit_existing, a, b)) for a, b in todo]
-    return [(a, b, r) for a, b, r in fitted if r is not None and problem.n > r.k]
-
-
-def _fit_pair(problem: Problem, refit_existing, a: Effect, b: Effect) -> FitResult | None:
-    """Two effects fitted together on ``problem``; None when the fit fails or the data cannot determine it."""
-    try:
-        r = fit(problem, refit_existing + [a, b])
-    except FitError:
-        return None
-    return None if r.unidentifiable else r
-
-
-def _screened(problem: Problem, refit_existing, todo: list[tuple[Effect, Effect]]) -> list[tuple[Effect, Effect]]:
-    """The pairs worth a fit on all rows: all of them on a table of up to PAIR_SCREEN_ROWS rows; on a larger
-    one the PAIR_FULL_FITS best by BIC on the seeded warm-start subsample (the same rows for every pair)."""
-    if problem.n <= PAIR_SCREEN_ROWS or len(todo) <= PAIR_FULL_FITS:
-        return todo
-    sub = problem.warm_start_problem(PAIR_SCREEN_ROWS, WARM_START_SUBSAMPLE)
-    if sub is None:
-        return todo
-    ranked = sorted(((r.bic, a, b) for a, b in todo if (r := _fit_pair(sub, refit_existing, a, b)) is not None),
-                    key=lambda t: t[0])
-    return [(a, b) for _, a, b in ranked[:PAIR_FULL_FITS]]
-
-
-def _pair_row(problem: Problem, a: Effect, b: Effect, r: FitResult, null: FitResult, results) -> dict[str, Any]:
-    best = results[0][1].bic if results else null.bic
-    return {"effects": [a.name, b.name], "params": {n: r.params().get(n, {}) for n in (a.name, b.name)},
-            "stderr": {n: r.errors().get(n, {}) for n in (a.name, b.name)}, "rmse_Nm": r.rmse_Nm,
-            "bic_vs_none": r.bic - null.bic, "bic_vs_best_single": r.bic - best,
-            "fitness": r.fitness.to_dict(), "at_bound": list(r.at_bound)}
-
-
-def _best_pair(problem: Problem, pairs, results, null: FitResult) -> dict[str, Any] | None:
-    """The best pair, when it beats the best single effect by a clear margin (BIC better by :data:`EVIDENCE_STRONG`).
-
-    Returns its description, ``fit`` and ``follow`` (the form :func:`_second_effect` returns, so the
-    verdict treats it the same way), or None.
-    """
-    if not pairs or not results:
-        return None
-    a, b, r = min(pairs, key=lambda t: t[2].bic)
-    margin = results[0][1].bic - r.bic
-    if margin < EVIDENCE_STRONG or null.bic - r.bic < EVIDENCE_STRONG:
-        return None
-    # the pair's first member: the better single of the two (the verdict names it first)
-    singles = {e.name: rr for e, rr in results}
-    if singles[b.name].bic < singles[a.name].bic:
-        a, b = b, a
-    s = structure(problem, r.predicted, r.k)
-    rivals = [(x, y) for x, y, rr in pairs if (x, y) != (a, b) and (y, x) != (a, b) and rr.bic - r.bic < EVIDENCE_STRONG]
-    tied = [y.name if x.name == a.name else x.name for x, y in rivals if a.name in (x.name, y.name)]
-    follow = {"effect": b.name, "fit": r, "gain": singles[a.name].bic - r.bic,
-              "reaches": bool(r.fitness.passes is not False and not s.any_significant), "structure": s,
-              "params": r.params(), "tied": tied}
-    return {"effects": [a.name, b.name], "margin_over_best_single": margin, "best_single": results[0][0].name,
-            "bic_vs_none": r.bic - null.bic, "reaches_noise": bool(problem.floor.exists and r.fitness.passes),
-            "rivals": [[x.name, y.name] for x, y in rivals], "fit": r, "follow": follow, "first": a}
 
 
 def _retune(problem: Problem, configured: FitResult | None, null: FitResult, refit_existing, c_hat: float
@@ -541,42 +340,6 @@ def _retune_sentence(retune: dict, final: FitResult) -> str:
     return (f"The effects already in the joint ({', '.join(retune['effects'])}) are refitted with every candidate, and "
             f"these data want other values: {'; '.join(parts)}; refitting them improves the BIC by "
             f"{retune['bic_gain']:.1f} over the configured values.{retune['as_is']}")
-
-
-def _second_effect(problem: Problem, refit_existing, best_eff: Effect, best: FitResult, others,
-                   c_hat: float = 1.0, scored=()) -> dict | None:
-    """When the best candidate explains only part: does one more library effect on top of it reach the noise?
-
-    ``scored``: pairs already fitted (and scaled) by :func:`_pairs`, reused rather than fitted again.
-    """
-    known = {frozenset((a.name, b.name)): r for a, b, r in scored}
-    fresh = [(best_eff, e) for e in others if frozenset((best_eff.name, e.name)) not in known]
-    keep = {e.name for _, e in _screened(problem, refit_existing, fresh)}
-    others = [e for e in others if frozenset((best_eff.name, e.name)) in known or e.name in keep]
-    pairs = []
-    for eff in others:
-        r = known.get(frozenset((best_eff.name, eff.name)))
-        if r is not None:
-            pairs.append((eff, r))
-            continue
-        try:
-            r = fit(problem, refit_existing + [best_eff, eff])
-        except FitError:
-            continue
-        if c_hat > 1.0:
-            r.bic = r.rss / c_hat + r.k * math.log(problem.n)
-        if r.unidentifiable:
-            continue
-        pairs.append((eff, r))
-    if not pairs:
-        return None
-    eff, r = min(pairs, key=lambda er: er[1].bic)
-    s = structure(problem, r.predicted, r.k)
-    reaches = (r.fitness.passes is not False) and not s.any_significant and not _beyond_noise(r)
-    # second effects the data cannot tell from the chosen one (a single preload cannot separate level effects)
-    tied = [e.name for e, rr in pairs if e is not eff and rr.bic - r.bic < EVIDENCE_STRONG]
-    return {"effect": eff.name, "fit": r, "gain": best.bic - r.bic, "reaches": bool(reaches), "structure": s,
-            "params": r.params(), "tied": tied}
 
 
 def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, hint, robust_info,
@@ -685,7 +448,7 @@ def _verdict(problem: Problem, null: FitResult, results, cands, s_null, s_best, 
                    + (f" Only {problem.n} measurement(s): very weak evidence either way." if few else ""))
 
     tied = [c for c in cands[1:] if c["delta_bic"] < EVIDENCE_STRONG]
-    fit_fails = floor.exists and (best.fitness.passes is False or _beyond_noise(best))
+    fit_fails = floor.exists and (best.fitness.passes is False or beyond_noise(best))
     remaining = s_best.any_significant
     if tied:
         names = [best_eff.name] + [c["effect"] for c in tied]

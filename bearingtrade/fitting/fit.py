@@ -108,17 +108,47 @@ def _start(value: float, lo: float, hi: float, scale: float) -> float:
     return v
 
 
+def _memo_key(free_settings, fixed, loss: str, f_scale: float) -> tuple | None:
+    """The arguments of a fit as a hashable key: each setting's effect (by identity and name) and its values;
+    None when a value is not one number (such a fit is not kept)."""
+    settings = list(free_settings) + list(fixed)
+    if any(np.ndim(v) != 0 for s in settings for v in s.params.values()):
+        return None
+    def one(s):
+        return id(s.effect), s.name, tuple(sorted((k, float(v)) for k, v in s.params.items()))
+    return tuple(map(one, free_settings)), tuple(map(one, fixed)), loss, float(f_scale)
+
+
 def fit(problem: Problem, free: Sequence[Effect | EffectSetting], fixed: Sequence[EffectSetting] = (),
-        loss: str = "linear", f_scale: float = 1.0) -> FitResult:
+        loss: str = "linear", f_scale: float = 1.0, warm_start: bool = True) -> FitResult:
     """Fit the free effects' parameters (bounded least squares) with the ``fixed`` ones applied as they are.
 
     ``free`` holds effects to fit (from their defaults) or settings to refit (from their values).
     ``loss``/``f_scale`` are passed to ``least_squares`` (``"soft_l1"`` for a robust fit, with
-    ``f_scale`` in weighted-residual units, i.e. about one noise sd).
+    ``f_scale`` in weighted-residual units, i.e. about one noise sd). ``warm_start``: on a large
+    problem, start from the fit on its seeded subsample (False: from the given values, for a caller
+    whose values are already those of a fit of nearly the same rows).
+
+    A problem with a ``fit_memo`` (a warm-start subsample) keeps its fits by their arguments: the
+    screens of diagnose rank candidates on it, and the full fit of a candidate that passes starts
+    from the very fit the screen made.
     """
+    free_settings = [f if isinstance(f, EffectSetting) else EffectSetting(f, f.defaults()) for f in free]
+    memo = problem.fit_memo
+    if memo is None:
+        return _fit(problem, free_settings, fixed, loss, f_scale, warm_start)
+    key = _memo_key(free_settings, fixed, loss, f_scale)
+    if key is None:
+        return _fit(problem, free_settings, fixed, loss, f_scale, warm_start)
+    if key not in memo:
+        memo[key] = _fit(problem, free_settings, fixed, loss, f_scale, warm_start)
+    return memo[key]
+
+
+def _fit(problem: Problem, free_settings: list[EffectSetting], fixed: Sequence[EffectSetting], loss: str,
+         f_scale: float, warm_start: bool) -> FitResult:
     from scipy.optimize import least_squares
 
-    free_settings = [f if isinstance(f, EffectSetting) else EffectSetting(f, f.defaults()) for f in free]
     slots: list[tuple[int, str]] = []
     x0, lo, hi, xs = [], [], [], []
     for i, s in enumerate(free_settings):
@@ -148,9 +178,9 @@ def fit(problem: Problem, free: Sequence[Effect | EffectSetting], fixed: Sequenc
                          float(np.sqrt(np.mean((pred - problem.y) ** 2))), True, "nothing to fit",
                          problem.fitness(rss, 0), residual=problem.weighted(pred))
     lo_a, hi_a, xs_a = np.array(lo), np.array(hi), np.array(xs)
-    sub = _subproblem(problem)
+    sub = _subproblem(problem) if warm_start else None
     if sub is not None:  # start near the optimum: a few full evaluations instead of a dozen
-        x0 = list(fit(sub, free, fixed, loss, f_scale).values)
+        x0 = list(fit(sub, free_settings, fixed, loss, f_scale).values)
     with np.errstate(all="ignore"):
         sol = least_squares(resid, np.array(x0), bounds=(lo_a, hi_a), x_scale=xs_a, method="trf",
                             loss=loss, f_scale=f_scale, max_nfev=200 * (k + 1))

@@ -98,6 +98,8 @@ class Problem:
     signed_torque = False
     #: diagnose may search the grammar for a term the library misses (not on a trace's bin means)
     searches_terms = True
+    #: fits kept by their arguments (:func:`~bearingtrade.fitting.fit.fit`), or None: a warm-start subsample's
+    fit_memo: dict | None = None
 
     def unit_of_rows(self) -> str:
         """What one row of this problem is, in the words of a report: "rows" (a table's)."""
@@ -389,8 +391,8 @@ class Problem:
 
     def without(self, index) -> "Problem":
         """The same problem without some of its rows (indices into this problem's rows)."""
-        keep = np.ones(self.data.n, dtype=bool)
-        keep[np.setdiff1d(np.arange(self.data.n), self.rows)] = False
+        keep = np.zeros(self.data.n, dtype=bool)  # this problem's rows (a mask: no sort of 10^6 indices)
+        keep[self.rows] = True
         keep[self.rows[np.asarray(index, dtype=int)]] = False
         out = Problem(self.joint, self.data, self._requested_error_model, self.declared, keep, self._keep_reason)
         for key in self.label_indicators:
@@ -412,6 +414,7 @@ class Problem:
             keep = np.zeros(self.data.n, dtype=bool)
             keep[self.rows[idx]] = True
             sub = Problem(self.joint, self.data, self.error_model, self.declared, keep)
+            sub.fit_memo = {}  # fits on it, kept: a screen's fit is the warm start of the same fit on all rows
             self._warm_start_problem = sub
         return sub
 
@@ -509,6 +512,11 @@ class Problem:
     def forget_contacts(self) -> None:
         """Drop the kept contact states (each ~20 arrays of the rows' size); :meth:`predict` solves again."""
         self._contacts.clear()
+
+    def forget_predictions(self) -> None:
+        """Drop the kept contact states and predictions (up to 8 arrays of the rows' size): the same numbers again."""
+        self._contacts.clear()
+        self._predictions.clear()
 
     def predict_rows(self, settings: Sequence[EffectSetting], inputs: dict, rows: slice) -> np.ndarray:
         """The torque [N*m] of the rows ``rows`` only, ``inputs`` and the settings' parameters given for them.

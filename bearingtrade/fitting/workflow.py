@@ -21,7 +21,8 @@ import numpy as np
 from ..errors import FitError
 from ..model.plausible import plausibility_notes
 from .compare import row_table, structure
-from .diagnose import column_unit, listed_outliers, robust_f_scale, robust_outliers
+from .diagnose import column_unit
+from .outliers import listed_outliers, robust_f_scale, robust_outliers
 from .fit import FitResult, fit, free_input_candidates
 from .problem import Problem
 

@@ -550,7 +550,17 @@ def _same_mask(a, b) -> bool:
     return bool(np.array_equal(a, b))
 
 
+def _recall(cache: dict | None, key):
+    """The kept entry ``key`` (or None), marked the most recently used: a fit of an input effect keeps
+    hitting one contact state while its cores change, and the contact must not be the one evicted."""
+    if cache is None or key is None or key not in cache:
+        return None
+    cache[key] = hit = cache.pop(key)
+    return hit
+
+
 def _remember(cache: dict, key, value, values: Mapping[str, np.ndarray]) -> None:
+    """Keep ``value`` under ``key``, evicting the least recently used of the two kept entries."""
     kept = [k for k in cache if k != "validated"]  # the input check is remembered beside them
     if len(kept) >= 2:  # a contact state and a core: each ~20 arrays of the inputs' size
         cache.pop(kept[0])
@@ -637,8 +647,8 @@ def evaluate(inputs: Mapping[str, ArrayLike], *, kinematics: str = "cage", hertz
         core_key = ("core", kinematics, hertz, contact_angle, _identity(values, keys))
         contact_key = ("contact", kinematics, hertz, contact_angle,
                        _identity(values, tuple(k for k in keys if k not in FRICTION_KEYS)))
-    core = contact_cache.get(core_key) if core_key is not None else None
-    found = contact_cache.get(contact_key) if contact_key is not None else None
+    core = _recall(contact_cache, core_key)
+    found = _recall(contact_cache, contact_key)
     if found is not None and not _same_mask(found[0][3], invalid):
         found = None  # a friction input now marks other points invalid: solve again
     before = invalid
