@@ -188,6 +188,9 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
             continue
         results.append((eff, r))
     results.sort(key=lambda er: er[1].bic)
+    if not problem.known_scale:  # the ranking stands (no overdispersion rescaling): only the leaders are
+        for _, r in results[CV_CANDIDATES:]:  # cross-validated, the others' Jacobians and residuals go now
+            r.jacobian = r.residual = None
     pairs = [] if problem.n < 4 else fit_pairs(problem, refit_existing, results)
     c_hat = _overdispersion(problem, null, results, pairs)
     if configured is not None and c_hat > 1.0:  # on the same (quasi-likelihood) scale as the others

@@ -59,6 +59,7 @@ def robust_fit(problem: Problem, free, fixed, f_scale: float) -> tuple[np.ndarra
     for every row, and the number of fitted parameters.
     """
     r = fit(problem, free, fixed, loss="soft_l1", f_scale=f_scale)
+    r.jacobian = r.residual = None  # its predictions and values are what the search needs
     names = {e for e, _ in r.fitted}
     thr = noise_mod.outlier_threshold(problem.n, problem.scale_dof())
     none = np.array([], dtype=int)
@@ -85,9 +86,10 @@ def robust_fit(problem: Problem, free, fixed, f_scale: float) -> tuple[np.ndarra
             return none, r.predicted, r.k
         inliers[worst] = False
         if names:  # refitted from the last fit's values: it fitted nearly the same rows
-            rs = fit(problem.without(np.nonzero(~inliers)[0]), [x for x in settings if x.name in names],
-                     [x for x in settings if x.name not in names], warm_start=False)
-            settings = rs.settings
+            if batch:  # the rows left solve their own contact state (~20 arrays of n rows): not two at once
+                problem.forget_predictions()
+            settings = fit(problem.without(np.nonzero(~inliers)[0]), [x for x in settings if x.name in names],
+                           [x for x in settings if x.name not in names], warm_start=False).settings
             pred = np.asarray(problem.predict(settings).torque_Nm, dtype=float)
         z = _z(problem, problem.weighted(pred), inliers, f_scale)
     out = np.nonzero(~inliers & (np.abs(z) > thr))[0]
