@@ -515,8 +515,8 @@ class Problem:
 
     def forget_predictions(self) -> None:
         """Drop the kept contact states and predictions (up to 8 arrays of the rows' size): the same numbers again."""
-        self._contacts.clear()
-        self._predictions.clear()
+        self.forget_contacts()
+        self.__dict__.get("_predictions", {}).clear()  # a trace's problem keeps none
 
     def predict_rows(self, settings: Sequence[EffectSetting], inputs: dict, rows: slice) -> np.ndarray:
         """The torque [N*m] of the rows ``rows`` only, ``inputs`` and the settings' parameters given for them.
