@@ -92,3 +92,21 @@ def test_the_screened_search_gives_the_full_searchs_answer(case, monkeypatch):
     if full["best_pair"] is not None:
         assert screened["best_pair"]["margin_over_best_single"] == pytest.approx(
             full["best_pair"]["margin_over_best_single"], rel=1e-5, abs=1e-2)
+
+
+def test_a_fit_kept_on_the_subsample_is_the_one_a_fresh_fit_gives():
+    # the screen's fit on the warm-start subsample is kept and is then the full fit's start: the full fit
+    # is the same, number for number, as one whose subsample fit was never kept
+    from bearingtrade.fitting.fit import fit
+    eff = JOINT.registry["preload_error"]
+    prob = table(5, [planted(JOINT, "preload_error", fraction=0.2)])
+    sub = prob.warm_start_problem()
+    assert sub is not None and sub.fit_memo == {}
+    first = fit(sub, [eff])
+    assert fit(sub, [eff]) is first and len(sub.fit_memo) == 1
+    kept = fit(prob, [eff])
+    again = table(5, [planted(JOINT, "preload_error", fraction=0.2)])
+    again.warm_start_problem().fit_memo = None  # nothing kept
+    fresh = fit(again, [eff])
+    assert np.array_equal(kept.values, fresh.values) and kept.rss == fresh.rss
+    assert kept.values[0] == pytest.approx(0.2, abs=5e-3)

@@ -186,6 +186,25 @@ def test_elliptical_variant_vectorises(table1):
     assert_allclose(vec[4, 6], one, rtol=1e-12)
 
 
+def test_contact_cache_keeps_the_contact_while_a_friction_input_changes(monkeypatch):
+    # a fit of sliding_mu evaluates one contact with a new core each time: the contact is the most recently
+    # used entry and must not be the one evicted (it was, every other call: a contact solve each time)
+    import importlib
+    from bearingtrade.spec import TABLE1
+    ev_mod = importlib.import_module("bearingtrade.model.evaluate")
+    calls = []
+    real = ev_mod.contact_state
+    monkeypatch.setattr(ev_mod, "contact_state", lambda *a, **k: calls.append(1) or real(*a, **k))
+    cache: dict = {}
+    inputs = dict(TABLE1, axial_preload_N=np.array([50.0, 110.0, 220.0]))
+    for mu in (0.30, 0.25, 0.20, 0.35, 0.30):
+        got = ev_mod.evaluate(dict(inputs, sliding_mu=mu), contact_cache=cache)
+        ref = ev_mod.evaluate(dict(inputs, sliding_mu=mu))
+        assert np.array_equal(got.torque_Nm, ref.torque_Nm)
+    assert len(calls) == 1 + 5  # one solve kept for the five cached calls, plus one per uncached reference
+    assert len([k for k in cache if k != "validated"]) == 2
+
+
 def test_contact_cache_remembers_the_input_check_only_for_the_same_inputs():
     # a fit evaluates one data column many times: its check is remembered, but another column (other
     # values, invalid points elsewhere) must be checked afresh, whatever was remembered before
