@@ -122,7 +122,7 @@ def _problem(config, data, plugin, error_model, sigma=None, sets=None, delimiter
         raise typer.BadParameter(f"{resolution!r}: the gauge's reading step in N*m, > 0 (e.g. 1e-4)",
                                  param_hint="--resolution")
     d.exclude = _parse_exclude(exclude)
-    unknown = sorted(set(d.exclude) - set(int(v) for v in d.lines))
+    unknown = sorted(set(d.exclude) - set(int(v) for v in d.lines)) if d.exclude else []  # not 10^6 ints for none
     if unknown:
         raise typer.BadParameter(f"line(s) {', '.join(map(str, unknown[:10]))} of {data} are not data rows "
                                  f"(data rows are lines {int(d.lines[0])}-{int(d.lines[-1])}, less comments and blanks)",

@@ -147,12 +147,13 @@ def _hashed_groups(cols: list[np.ndarray], n: int) -> np.ndarray | None:
         bits = np.ascontiguousarray(c + 0.0).view(np.uint64)  # + 0.0 makes -0.0 equal to 0.0
         h = (h ^ bits) * np.uint64(0x9E3779B97F4A7C15 + 2 * i)
         h ^= h >> np.uint64(31)
+    hs = np.sort(h)  # values only first: ~7x faster than an argsort of 10^6 uint64
+    if n < 2 or np.all(hs[1:] != hs[:-1]):  # distinct hashes are distinct rows: every row is its own setting
+        return np.arange(n, dtype=np.int64)
     order = np.argsort(h, kind="stable")
     hs = h[order]
     new = np.ones(n, dtype=bool)
     new[1:] = hs[1:] != hs[:-1]
-    if new.all():  # distinct hashes are distinct rows: every row is its own setting
-        return np.arange(n, dtype=np.int64)
     code = np.empty(n, dtype=np.int64)
     code[order] = np.cumsum(new) - 1
     first = order[new]

@@ -44,14 +44,18 @@ def reading_step(readings: np.ndarray) -> float | None:
         return None
     k_hi = math.floor(math.log10(top))
     floor = STEP_MIN_RELATIVE * top
+    head = v[:10000]  # a step that misses one of the first readings misses the file: try those first
+
+    def multiple(x: np.ndarray, step: float) -> bool:
+        q = x / step
+        return bool(np.all(np.abs(q - np.rint(q)) <= STEP_FLOAT_TOL * np.maximum(q, 1.0)))
     for k in range(k_hi, k_hi - 12, -1):
         for m in STEP_MANTISSAS:
             step = m * 10.0 ** k
             if step < floor:
                 return None
-            q = v / step
-            if np.all(np.abs(q - np.rint(q)) <= STEP_FLOAT_TOL * np.maximum(q, 1.0)):
-                return step if np.unique(np.rint(q[: 10000])).size >= 3 else None
+            if multiple(head, step) and multiple(v, step):
+                return step if np.unique(np.rint(head / step)).size >= 3 else None
     return None
 
 

@@ -518,15 +518,70 @@ def write_text(path: str | Path, text: str) -> Path:
     return atomic_write(path, lambda fh: fh.write(text))
 
 
+#: Largest integer a float64 holds exactly: integer columns up to it go through the float formatter.
+_EXACT_INT = 2 ** 53
+
+
+def float_text(v: float) -> str:
+    """One CSV number: the shortest text that reads back as the same float (orjson's, as in ``--json``).
+
+    ``40.0`` is written ``40`` (as ``%g`` would), ``1e-7`` as ``1e-7``; a non-finite value is a blank
+    cell, never ``nan``. The same text as :func:`csv_block` gives for the value.
+    """
+    import orjson
+    text = orjson.dumps(float(v)).decode()
+    if text == "null":  # orjson writes NaN and the infinities as null
+        return ""
+    return text[:-2] if text.endswith(".0") else text
+
+
+_DOT, _ZERO, _COMMA, _OPEN, _CLOSE = (ord(c) for c in ".0,[]")
+
+
+def csv_block(block) -> bytes:
+    """CSV lines of a 2-D float array, one line per row: the cells of :func:`float_text`, ``\\n``-terminated.
+
+    One ``orjson.dumps`` of the array (a compiled shortest round-trip formatter: 10^6 x 12 cells in
+    ~0.4 s, where ``%.10g`` through the ``%`` operator took 2.6 s), then one vectorised pass over its
+    bytes: ``[[a,b],[c,d]]`` loses its brackets and the comma between rows, each ``]`` becomes a line
+    end, and the ``.0`` of an integral value goes (orjson writes no other trailing zero, so integers
+    are written as integers and no other number changes). ``null`` (NaN, inf) becomes a blank cell.
+    """
+    import numpy as np
+    import orjson
+    block = np.ascontiguousarray(block, dtype=float)
+    if block.size == 0:
+        return b""
+    a = np.frombuffer(orjson.dumps(block, option=orjson.OPT_SERIALIZE_NUMPY), np.uint8)[1:-1]  # [a,b],[c,d]
+    end = a == _CLOSE
+    keep = a != _OPEN
+    keep[1:] &= ~end[:-1]  # the comma between two rows
+    integral = (a[:-2] == _DOT) & (a[1:-1] == _ZERO) & (end[2:] | (a[2:] == _COMMA))  # "40.0," -> "40,"
+    keep[:-2] &= ~integral
+    keep[1:-1] &= ~integral
+    body = np.where(end, np.uint8(10), a)[keep].tobytes()
+    return body if np.isfinite(block).all() else body.replace(b"null", b"")
+
+
+def _write_bytes(fh, data: bytes) -> None:
+    """ASCII bytes to a text file object: straight to its binary buffer when it has one (no decode/encode)."""
+    buffer = getattr(fh, "buffer", None)
+    if buffer is None:
+        fh.write(data.decode("ascii"))
+        return
+    fh.flush()
+    buffer.write(data)
+
+
 def _cell(v):
-    import math
     if isinstance(v, float):
-        return f"{v:.10g}" if math.isfinite(v) else ""  # a number that cannot be given is a blank cell, never nan
+        return float_text(v)
     return v
 
 
 def write_csv(path: str | Path, header: list[str], rows, comments: Iterable[str] = ()) -> Path:
-    """CSV with one header line; floats as ``%.10g``, non-finite ones blank; ``-`` is stdout.
+    """CSV with one header line; floats as their shortest round-trip text (:func:`float_text`),
+    non-finite ones blank; ``-`` is stdout.
 
     ``comments`` become ``# ...`` lines above the header (the project's loaders skip them).
     """
@@ -545,8 +600,8 @@ def write_csv(path: str | Path, header: list[str], rows, comments: Iterable[str]
 def write_csv_blocks(path: str | Path, header: list[str], blocks, comments: Iterable[str] = ()) -> Path:
     """CSV from an iterator of 2-D float arrays (one row per line), written block by block.
 
-    Memory stays bounded by the largest block, whatever the total size; ``-`` is stdout. A block
-    holding a non-finite number is written cell by cell with those cells blank.
+    Memory stays bounded by the largest block, whatever the total size; ``-`` is stdout. Cells as
+    :func:`csv_block` writes them (non-finite ones blank).
     """
     import numpy as np
 
@@ -555,50 +610,41 @@ def write_csv_blocks(path: str | Path, header: list[str], blocks, comments: Iter
             fh.write(f"# {c}\n")
         fh.write(",".join(header) + "\n")
         for block in blocks:
-            block = np.atleast_2d(block)
-            if np.all(np.isfinite(block)):
-                np.savetxt(fh, block, fmt="%.10g", delimiter=",")
-            else:
-                for row in block.tolist():
-                    fh.write(",".join(_cell(float(v)) for v in row) + "\n")
+            _write_bytes(fh, csv_block(np.atleast_2d(block)))
     return atomic_write(path, _w)
 
 
 #: Rows per block of :func:`write_csv_columns` (bounded memory, few Python calls per block).
 CSV_BLOCK_ROWS = 1 << 16
-_NONFINITE_CELL = re.compile(r"(?<![^,\n])(?:-?inf|nan)(?![^,\n])")
 
 
 def write_csv_columns(path: str | Path, columns: Mapping[str, object], comments: Iterable[str] = ()) -> Path:
     """CSV of equal-length columns (name -> 1-D array), one header line, written block by block.
 
     The same cells as :func:`write_csv` of the rows: booleans as 0/1, integers as integers, floats as
-    ``%.10g`` and non-finite ones blank; ``-`` is stdout. Each block of :data:`CSV_BLOCK_ROWS` rows is
-    formatted by one ``%`` operation (10^6 rows x 12 columns: ~2 s instead of ~30 s row by row). A column
-    that is not numeric (text labels) sends the whole table through :func:`write_csv`.
+    their shortest round-trip text and non-finite ones blank; ``-`` is stdout. Each block of
+    :data:`CSV_BLOCK_ROWS` rows is formatted by :func:`csv_block` (10^6 rows x 12 columns: ~0.7 s; row by
+    row through the csv module it was ~30 s). A column that is not numeric (text labels), or integers
+    beyond 2^53, send the whole table through :func:`write_csv`.
     """
     import numpy as np
     names = list(columns)
     arrays = [np.asarray(columns[k]) for k in names]
     n = max((a.size for a in arrays), default=0)
     arrays = [np.broadcast_to(a.ravel() if a.size == n else a, (n,)) for a in arrays]
-    if any(a.dtype.kind not in "biuf" for a in arrays):
+    if any(a.dtype.kind not in "biuf" for a in arrays) or any(
+            a.dtype.kind in "iu" and a.size and np.max(np.abs(a.astype(float))) > _EXACT_INT for a in arrays):
         rows = ([int(v) if isinstance(v, (bool, np.bool_, np.integer)) else v for v in row]
                 for row in zip(*(a.tolist() for a in arrays)))
         return write_csv(path, names, rows, comments)
-    fmt = ",".join("%d" if a.dtype.kind in "biu" else "%.10g" for a in arrays) + "\n"
 
     def _w(fh):
         for c in comments:
             fh.write(f"# {c}\n")
         fh.write(",".join(names) + "\n")
         for start in range(0, n, CSV_BLOCK_ROWS):
-            block = np.column_stack([a[start:start + CSV_BLOCK_ROWS].astype(float) for a in arrays]) if arrays \
-                else np.empty((0, 0))
-            text = (fmt * block.shape[0]) % tuple(block.ravel().tolist())
-            if not np.all(np.isfinite(block)):
-                text = _NONFINITE_CELL.sub("", text)
-            fh.write(text)
+            if arrays:
+                _write_bytes(fh, csv_block(np.column_stack([a[start:start + CSV_BLOCK_ROWS] for a in arrays])))
     return atomic_write(path, _w)
 
 

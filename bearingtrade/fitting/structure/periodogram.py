@@ -203,7 +203,7 @@ def _periodogram(a: np.ndarray, r: np.ndarray, g: np.ndarray, ua: np.ndarray, sc
 def _remove_trend(values: np.ndarray, x: np.ndarray, g: np.ndarray, n_sweeps: int) -> tuple[np.ndarray, float]:
     """``values`` less their sweep offsets and a polynomial of degree :data:`PERIODOGRAM_TREND_DEGREE` in ``x``
     (least squares), plus the trend's F-test p-value (1 when it cannot be tested) [-]."""
-    from scipy import stats
+    from scipy import special  # fdtrc is what scipy.stats.f.sf calls; scipy.stats itself imports in ~0.5 s
     v = np.asarray(values, dtype=float)
     n = v.size
     counts = np.maximum(np.bincount(g, minlength=n_sweeps), 1)
@@ -219,7 +219,7 @@ def _remove_trend(values: np.ndarray, x: np.ndarray, g: np.ndarray, n_sweeps: in
     p = 1.0
     if dof > 0 and rss1 > 1e-24 * max(rss0, 1e-300) and rss0 > rss1:
         f = ((rss0 - rss1) / PERIODOGRAM_TREND_DEGREE) / (rss1 / dof)
-        p = float(stats.f.sf(f, PERIODOGRAM_TREND_DEGREE, dof))
+        p = float(special.fdtrc(PERIODOGRAM_TREND_DEGREE, dof, f))  # F survival function
     elif dof > 0 and rss0 > 0:
         p = 0.0
     # the mean of the sweep offsets is put back (the periodogram floats its own mean)
