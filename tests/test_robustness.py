@@ -67,10 +67,10 @@ def test_interrupted_write_leaves_earlier_file_intact(tmp_path):
 
 
 def test_interrupted_png_render_leaves_earlier_file(tmp_path, monkeypatch):
-    from bearingtrade.reporting import plots, reports
+    from bearingtrade.reporting import plots, trade_studies
     target = tmp_path / "s.png"
     target.write_bytes(b"old")
-    r = reports.sweep_preload_report(JOINT, np.linspace(20, 200, 5))
+    r = trade_studies.sweep_preload_report(JOINT, np.linspace(20, 200, 5))
     import matplotlib.figure
     monkeypatch.setattr(matplotlib.figure.Figure, "savefig",
                         lambda self, fh, **kw: (fh.write(b"\x89PNG half"), (_ for _ in ()).throw(KeyboardInterrupt()))[1])

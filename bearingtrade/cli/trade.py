@@ -174,7 +174,8 @@ def sweep_angle(config: ConfigArg = None,
     """Torque against contact angle (Fig. 10), the nondimensional minimum of each curve marked."""
     from ..io.outputs import write_csv
     from ..reporting import plots
-    from ..reporting.reports import ANGLE_OBJECTIVE, csv_identity, sweep_angle_csv, sweep_angle_report
+    from ..reporting.reports import csv_identity
+    from ..reporting.trade_studies import ANGLE_OBJECTIVE, sweep_angle_csv, sweep_angle_report
     scales = parse_floats(preload_scale, "--preload-scale", limit=MAX_SCALE)
     betas = linspace_checked(beta_from, beta_to, steps, "--from/--to")
     if betas[0] <= 0 or betas[-1] >= 90:
@@ -240,7 +241,8 @@ def sweep_preload(config: ConfigArg = None,
     """Torque against axial preload (Fig. 11), with its components and log-slope."""
     from ..io.outputs import write_csv
     from ..reporting import plots
-    from ..reporting.reports import csv_identity, sweep_preload_csv, sweep_preload_report
+    from ..reporting.reports import csv_identity
+    from ..reporting.trade_studies import sweep_preload_csv, sweep_preload_report
     from ..spec import INPUTS
     limit = INPUTS["axial_preload_N"].high if np.isfinite(INPUTS["axial_preload_N"].high) else None
     if values is not None:
@@ -308,7 +310,7 @@ def optimize_beta(config: ConfigArg = None,
                   json_out: JsonOpt = False, plugin: PluginOpt = None, set_: SetOpt = None,
                   detail: DetailOpt = False) -> None:
     """The contact angle that minimises an objective (default the paper's T/(n_b P r_b)), subject to [limits]."""
-    from ..reporting.reports import optimize_report
+    from ..reporting.trade_studies import optimize_report
     from ..studies.constrained import OBJECTIVES
     if objective not in OBJECTIVES:
         raise typer.BadParameter(f"{objective!r}: choose one of {', '.join(OBJECTIVES)}", param_hint="--objective")
@@ -447,7 +449,8 @@ def torque_map(config: ConfigArg = None,
     """Dense torque map over contact angle x preload, with the minimum-friction angle traced at each preload."""
     from ..io.outputs import write_csv_blocks
     from ..reporting import plots_design
-    from ..reporting.reports import csv_identity, map_csv_blocks, map_report, map_stream_keys, map_summary
+    from ..reporting.reports import csv_identity
+    from ..reporting.trade_studies import map_csv_blocks, map_report, map_stream_keys, map_summary
     from ..spec import INPUTS
     from ..reporting.headlines import default_preload_range, map_headline
     betas = parse_range(beta, "--beta", 0.0, 90.0)

@@ -9,14 +9,16 @@ with a note saying why.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..mechanics import allowables as allow_mod
 from ..model import Joint
 from ..model import design as design_mod
-from ..studies import constrained
+
+if TYPE_CHECKING:  # only the annotation of optimum_dict: the torque command need not import the studies
+    from ..studies.constrained import ConstrainedOptimum
 
 #: What every design block says about its contact model.
 DESIGN_BASIS = ("design checks (stress, approach, stiffness, gapping, contact size) use the exact Hertz contact "
@@ -168,7 +170,7 @@ def limits_summary(joint: Joint) -> dict[str, Any] | None:
                                                      "verified": sl.verified}}
 
 
-def optimum_dict(o: constrained.ConstrainedOptimum) -> dict[str, Any]:
+def optimum_dict(o: ConstrainedOptimum) -> dict[str, Any]:
     """A :class:`~bearingtrade.studies.constrained.ConstrainedOptimum` as a dict."""
     return {"objective": o.objective, "minimises": o.minimises, "contact_angle_deg": o.contact_angle_deg,
             "operating_contact_angle_deg": o.operating_contact_angle_deg, "axial_preload_N": o.axial_preload_N,

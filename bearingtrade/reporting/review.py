@@ -27,6 +27,7 @@ from ..errors import BearingtradeError
 from ..model import Joint
 from ..units import NM_PER_OZIN
 from . import reports as R
+from . import trade_studies as S
 
 #: Study sizes of the report (the single commands' defaults are larger; these keep a report under ~15 s).
 UNCERTAINTY_DRAWS = 2 ** 14
@@ -325,11 +326,11 @@ def _trades(joint: Joint, plots, warn) -> dict:
     f0 = float(joint.inputs["axial_preload_N"])
     lo, hi = max(1.0, min(5.0, beta0 - 5.0)), min(85.0, max(45.0, beta0 + 10.0))
     betas = np.linspace(lo, hi, 161)
-    sa = R.sweep_angle_report(joint, betas, list(SWEEP_SCALES))
+    sa = S.sweep_angle_report(joint, betas, list(SWEEP_SCALES))
     warn("trades", sa["warnings"])
-    sp = R.sweep_preload_report(joint, f0 * np.linspace(*PRELOAD_RANGE, 39))
+    sp = S.sweep_preload_report(joint, f0 * np.linspace(*PRELOAD_RANGE, 39))
     warn("trades", sp["warnings"])
-    mp = R.map_report(joint, np.linspace(lo, hi, MAP_SHAPE[0]), f0 * np.linspace(*PRELOAD_RANGE, MAP_SHAPE[1]))
+    mp = S.map_report(joint, np.linspace(lo, hi, MAP_SHAPE[0]), f0 * np.linspace(*PRELOAD_RANGE, MAP_SHAPE[1]))
     warn("trades", mp["warnings"])
     plots["sweep_angle.png"] = lambda path, r=sa: P.plot_sweep_angle(r, path)
     plots["sweep_preload.png"] = lambda path, r=sp: P.plot_sweep_preload(r, path)
@@ -370,7 +371,7 @@ def _trades(joint: Joint, plots, warn) -> dict:
                                cell(sp["axial_stiffness_N_per_m"][i] * 1e-6, unit="N/µm")] for i in idx]))
     s["figures"].append({"file": "sweep_preload.png", "caption": f"Torque against axial preload (paper Fig. 11), "
                          f"{fmt(f[0])} to {fmt(f[-1])} N, with its components."})
-    ridge = R.map_summary(mp, rows=7)
+    ridge = S.map_summary(mp, rows=7)
     limited = "feasible" in mp
     s["tables"].append(table("The β × preload map: the minimum-friction ridge" + (" and the feasible optimum" if limited else ""),
                              ["preload", "ridge β", "T/(n_b P r_b) on the ridge", "torque at the joint's β"]
