@@ -110,11 +110,19 @@ def write_wide(path: Path, rows: int = 40, channels: int = 3000) -> None:
         np.savetxt(fh, np.column_stack([p, t, rng.normal(size=(rows, channels))]), fmt="%.6g", delimiter=",")
 
 
+class _Progress(list):
+    """The cases so far; each one is also printed to stderr as it finishes (a run takes minutes)."""
+
+    def append(self, case: dict) -> None:
+        super().append(case)
+        print(json.dumps(case), file=sys.stderr, flush=True)
+
+
 def cases(rows: int = ROWS) -> list[dict]:
     exe = str(Path(sys.executable).with_name("bearingtrade"))
     py = sys.executable
     numpy_ref = [py, "-c", "import numpy"]
-    out: list[dict] = []
+    out: list[dict] = _Progress()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         table, trace, wide = tmp / "table.csv", tmp / "trace.csv", tmp / "wide.csv"

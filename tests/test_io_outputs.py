@@ -21,6 +21,7 @@ import pytest
 
 from bearingtrade.errors import BearingtradeError
 from bearingtrade.io import outputs as out
+from bearingtrade.io.outputs import write_csv_columns
 from bearingtrade.io.outputs import (atomic_write, check_output_path, check_outputs, exit_on_signals, plot_format,
                                      save_figure, write_csv, write_csv_blocks, write_text)
 
@@ -642,3 +643,35 @@ def test_save_figure_in_process_refusals_and_devices(tmp_path):
     finally:
         plt.close(fig)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.svg", "b.svg", "null"]
+
+
+# ----------------------------------------------------------------------------- CSV numbers
+
+def test_csv_cells_read_back_as_the_same_floats_and_integers_stay_integers():
+    """csv_block (orjson + one byte pass): every finite float reads back bit for bit, integral values are written
+    without '.0', NaN and inf are blank cells, and each cell is float_text's text for the value."""
+    rng = np.random.default_rng(7)
+    b = rng.normal(size=(3000, 6)) * 10.0 ** rng.integers(-300, 300, (3000, 6))
+    b[:, 1] = np.round(b[:, 1] * 1e-290)  # integral values, some of them large
+    b[:, 2] = np.arange(3000)  # a line column
+    b[::11, 3], b[5, 4], b[6, 4], b[7, 0] = np.nan, np.inf, -np.inf, -0.0
+    b[8] = [0.1, 1e-7, 1e16, 2.0 ** 53, 5e-324, 1.7976931348623157e308]
+    text = out.csv_block(b).decode("ascii")
+    lines = text.split("\n")
+    assert lines[-1] == "" and len(lines) == 3001  # one line per row, each ended by \n
+    cells = [line.split(",") for line in lines[:-1]]
+    assert {len(c) for c in cells} == {6}
+    assert all(cells[i][j] == out.float_text(b[i, j]) for i in range(3000) for j in range(6))
+    back = np.array([[float(x) if x else np.nan for x in row] for row in cells])
+    finite = np.isfinite(b)
+    assert np.array_equal(back[finite], b[finite]) and np.all(np.isnan(back[~finite]))
+    assert [cells[i][2] for i in (0, 1, 2999)] == ["0", "1", "2999"] and cells[7][0] == "-0"
+    assert not any(c.endswith(".0") for row in cells for c in row)
+    assert cells[8] == ["0.1", "1e-7", "1e+16", "9007199254740992", "5e-324", "1.7976931348623157e+308"]
+
+
+def test_csv_columns_keep_integers_beyond_2_53_exact(tmp_path):
+    """An integer column past float64's exact range goes through the row writer, digit for digit."""
+    big = np.array([2 ** 60 + 1, 3], dtype=np.int64)
+    path = write_csv_columns(tmp_path / "c.csv", {"id": big, "x": np.array([0.5, np.nan])})
+    assert path.read_text().splitlines() == ["id,x", f"{2 ** 60 + 1},0.5", "3,"]

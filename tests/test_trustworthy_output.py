@@ -260,3 +260,26 @@ def test_a_lost_preload_is_warned_by_simulate_and_optimize_beta():
         r = run(*args, *lost, "--json")
         assert r.exit_code == 0, (args, r.stderr)
         assert any("whole preload" in w for w in strict_json(r.stdout)["warnings"]), args
+
+
+def test_compare_csv_cells_are_the_json_numbers_bit_for_bit(tmp_path):
+    """--csv and --json of the same compare: every per-row number is the same float (both shortest round-trip)."""
+    import json as _json
+
+    from typer.testing import CliRunner
+
+    from bearingtrade.cli import app
+    root = __import__("pathlib").Path(__file__).parents[1]
+    args = ["compare", str(root / "configs/hinge.toml"), str(root / "examples/hinge_synthetic.csv")]
+    res = CliRunner().invoke(app, args + ["--json"])
+    rows = _json.loads(res.stdout)["rows"]
+    res = CliRunner().invoke(app, args + ["--csv", str(tmp_path / "r.csv")])
+    assert res.exit_code == 0, res.stderr
+    lines = [ln for ln in (tmp_path / "r.csv").read_text().splitlines() if not ln.startswith("#")]
+    header, body = lines[0].split(","), [ln.split(",") for ln in lines[1:]]
+    assert header == list(rows) and len(body) == len(rows["line"]) > 10
+    for j, key in enumerate(header):
+        for i, cells in enumerate(body):
+            cell, want = cells[j], rows[key][i]
+            got = None if cell == "" else float(cell)
+            assert (got is None and want is None) or got == float(want), (key, i, cell, want)
