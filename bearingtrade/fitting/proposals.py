@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from ..effects import CONDITIONS
 from ..errors import BearingtradeError, FitError
 from .compare import structure
 from .fit import FitResult, fit
@@ -142,9 +143,10 @@ def propose(problem: Problem, refit_existing, final: FitResult, final_label: str
     if screened_out:
         shown = ", ".join(screened_out[:8]) + (f" and {len(screened_out) - 8} more" if len(screened_out) > 8 else "")
         out["screened_out"] = screened_out
-        out["note"] = (f"terms were built on the columns the model and effects use plus the {len(columns)} column(s) "
-                       f"kept by the residual screen; {len(screened_out)} other column(s) were not searched ({shown}); "
-                       f"--max-columns raises the cap")
+        kept = len([c for c in columns if c not in problem.inputs and c not in CONDITIONS])
+        out["note"] = (f"terms were built on the columns the model and effects use plus the {kept} other column(s) "
+                       f"most rank-correlated with the residual of {final_label}; {len(screened_out)} other column(s) "
+                       f"were not searched ({shown}); --max-columns raises the cap")
     for term in terms_for(problem, residual, columns):
         while term["name"] in taken:
             term["name"] += "_2"
