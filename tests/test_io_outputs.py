@@ -371,6 +371,9 @@ SLOW_WRITER = """
     from bearingtrade.io.outputs import write_csv_blocks
     if sys.argv[3] == "ignore-hup":
         signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    # Python maps SIGINT to KeyboardInterrupt only when it did not inherit SIGINT ignored, as a job started
+    # with '&' from a script does: set the mapping, so the test means the same under any launcher
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     block = np.tile(np.arange(4.0) + 0.123456789, (20000, 1))      # ~1 MB of CSV per block
     def blocks():
         for _ in range(int(sys.argv[2])):
