@@ -38,6 +38,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 from bench_traces import _write_table as write_table  # noqa: E402  (the same 10^6-row table)
+from bench_traces import _write_trace  # noqa: E402  (the same 10^6-sample trace)
 
 ROOT = Path(__file__).resolve().parents[1]
 HINGE = str(ROOT / "configs" / "hinge.toml")
@@ -91,16 +92,6 @@ def paired(cmd: list[str], ref: list[str], runs: int, stdout=None, warmup: bool 
             "exit": sorted({r["rc"] for r in a}), "runs": runs}
 
 
-def write_trace(path: Path, rows: int) -> None:
-    from bearingtrade.fitting.rig import synthetic_trace
-    tr = synthetic_trace(cycles=max(1, round(rows / 2000)), frequency_Hz=0.5, sample_rate_Hz=1000.0,
-                         steady_torque_Nm=3.825e-3, torque_noise_Nm=4e-5, angle_noise_deg=3e-4,
-                         encoder_step_deg=360 / 2**20)
-    with open(path, "w") as fh:
-        fh.write("# SYNTHETIC rig trace\ntime_s,angle_deg,torque_Nm\n")
-        np.savetxt(fh, np.column_stack([tr.time_s, tr.angle_deg, tr.torque_Nm]), fmt="%.10g", delimiter=",")
-
-
 def write_wide(path: Path, rows: int = 40, channels: int = 3000) -> None:
     rng = np.random.default_rng(3)
     p = rng.uniform(20, 400, rows)
@@ -127,7 +118,7 @@ def cases(rows: int = ROWS) -> list[dict]:
         tmp = Path(tmp)
         table, trace, wide = tmp / "table.csv", tmp / "trace.csv", tmp / "wide.csv"
         write_table(table, rows)
-        write_trace(trace, rows)
+        _write_trace(trace, rows)
         write_wide(wide)
         load_table = [py, "-c", f"import numpy; numpy.loadtxt({str(table)!r}, delimiter=',', skiprows=1)"]
         load_trace = [py, "-c", f"import numpy; numpy.loadtxt({str(trace)!r}, delimiter=',', skiprows=2)"]

@@ -131,7 +131,7 @@ def _problem(config, data, plugin, error_model, sigma=None, sets=None, delimiter
     for n in d.notes:
         warn(f"{data}: {n}")
     prob = problem_for(joint, d, error_model, declared)
-    prob.max_other_columns = max_columns  # read by fitting.compare.structure (fitting.screen)
+    prob.max_other_columns = max_columns  # the structure tests and proposal search (fitting.screen)
     for n in prob.notes:
         warn(f"{data}: {n}")
     return prob

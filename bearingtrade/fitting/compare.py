@@ -23,7 +23,7 @@ from .noise import LACK_OF_FIT_ALPHA
 from .problem import Problem
 from . import rows as rows_mod
 from .structure import residual_structure
-from .screen import MAX_OTHER_COLUMNS, screen_columns, screen_note
+from .screen import screen_columns, screen_note
 
 PERIODIC_COLUMNS = ("rotation_deg", "angle_deg")
 #: What would give a data set a noise floor (said whenever it has none).
@@ -85,7 +85,7 @@ def structure(problem: Problem, pred: np.ndarray, k: int = 0):
         columns = problem.columns if sel is None else {c: np.broadcast_to(v, (problem.n,))[sel]
                                                         for c, v in problem.columns.items()}
         zs = z if sel is None else z[sel]
-    cap = getattr(problem, "max_other_columns", MAX_OTHER_COLUMNS)  # a wide file: see fitting.screen
+    cap = problem.max_other_columns  # a wide file: see fitting.screen
     columns, dropped = screen_columns(columns, zs, problem.inputs, cap)
     index = [c for c in getattr(problem, "index_columns", []) if c in columns]
     conditions = {c: v for c, v in columns.items() if c not in index}

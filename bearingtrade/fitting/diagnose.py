@@ -32,10 +32,11 @@ from ..model import evaluate
 from ..model.plausible import plausibility_notes
 from ..spec import unit_of
 from .compare import SETTLE_NOISE, row_table, structure, structure_clause
-from .fit import FitResult, cross_validated_rmse, cv_groups, fit, free_input_candidates
+from .fit import (EVIDENCE_STRONG, FitResult, cross_validated_rmse, cv_groups, fit, free_input_candidates,
+                  on_evidence_scale)
 from .model_form import model_form_candidates
 from .outliers import listed_outliers, robust_inliers
-from .pairs import EVIDENCE_STRONG, best_pair, beyond_noise, fit_pairs, pair_row, second_effect
+from .pairs import best_pair, beyond_noise, fit_pairs, pair_row, second_effect
 from .problem import Problem
 from .proposals import needs_search, not_searched, propose, sentence as proposal_sentence
 
@@ -193,8 +194,8 @@ def diagnose(problem: Problem, registry: dict[str, Effect] | None = None, robust
             r.jacobian = r.residual = None
     pairs = [] if problem.n < 4 else fit_pairs(problem, refit_existing, results)
     c_hat = _overdispersion(problem, null, results, pairs)
-    if configured is not None and c_hat > 1.0:  # on the same (quasi-likelihood) scale as the others
-        configured.bic = configured.rss / c_hat + configured.k * math.log(problem.n)
+    if configured is not None:  # on the same (quasi-likelihood) scale as the others
+        on_evidence_scale(configured, problem.n, c_hat)
     retune = _retune(problem, configured, null, refit_existing, c_hat)
     results.sort(key=lambda er: er[1].bic)
     best_bic = results[0][1].bic if results else null.bic
@@ -296,9 +297,8 @@ def _overdispersion(problem: Problem, null: FitResult, results, pairs=()) -> flo
     best = min(scored, key=lambda r: r.bic)
     dof = problem.n - best.k
     c = max(1.0, best.rss / dof) if dof > 0 else 1.0
-    if c > 1.0:
-        for r in [null] + scored:
-            r.bic = r.rss / c + r.k * math.log(problem.n)
+    for r in [null] + scored:
+        on_evidence_scale(r, problem.n, c)
     return c
 
 
@@ -604,7 +604,7 @@ def _pair_verdict(problem: Problem, null: FitResult, best_eff: Effect, pair: dic
                  f" Their fit reaches the noise ({f.text}; noise floor: {floor.source}); for their residual, "
                  f"{structure_clause(s2)}.")
         return out("found", "low" if rivals else "moderate", f"found: {a} + {b}",
-                   f"Two library effects are missing. " + lead + reach + tie + fix, **extra)
+                   "Two library effects are missing. " + lead + reach + tie + fix, **extra)
     why = (f"their fit leaves {r2.fitness.ratio_to_noise:.2g} times the noise ({r2.fitness.text})"
            if r2.fitness.passes is False else _structure_text(s2))
     cols = _structure_columns(s2)

@@ -28,6 +28,18 @@ from ..errors import FitError
 from .noise import Fitness
 from .problem import WARM_START_ROWS, WARM_START_SUBSAMPLE, Problem
 
+#: A BIC difference of at least this is strong evidence (Kass & Raftery, JASA 90 (1995) 773-795): the margin
+#: every ranking of diagnose and its proposals uses.
+EVIDENCE_STRONG = 6.0
+
+
+def on_evidence_scale(r: "FitResult", n: int, c_hat: float) -> "FitResult":
+    """``r`` with its BIC on the quasi-likelihood scale ``RSS/c + k ln n`` when the overdispersion ``c_hat`` > 1
+    (Burnham & Anderson 2002, sec. 6.2; see :func:`bearingtrade.fitting.diagnose`); unchanged otherwise."""
+    if c_hat > 1.0:
+        r.bic = r.rss / c_hat + r.k * math.log(n)
+    return r
+
 
 @dataclass
 class FitResult:

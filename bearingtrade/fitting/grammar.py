@@ -38,7 +38,7 @@ import numpy as np
 
 from ..effects import CONDITIONS, INF
 from ..spec import INPUTS, unit_of
-from .screen import MAX_OTHER_COLUMNS, screen_columns
+from .screen import screen_columns
 
 #: A harmonic is proposed only when the angle's span holds at least this many of its cycles.
 MIN_CYCLES = 2.0
@@ -118,16 +118,14 @@ def _reference(col: str, x: np.ndarray) -> float:
 def search_columns(problem, residual_Nm: np.ndarray) -> tuple[dict[str, np.ndarray], list[str]]:
     """The numeric columns the grammar builds terms on, and the ones screened out (best-ranked first).
 
-    Every column the model or an effect reads, plus at most ``problem.max_other_columns`` (default
-    :data:`~bearingtrade.fitting.screen.MAX_OTHER_COLUMNS`) others, those most rank-correlated with the
-    residual: the same screen as the residual-structure tests (:mod:`bearingtrade.fitting.screen`). A
+    Every column the model or an effect reads, plus at most ``problem.max_other_columns`` others, those
+    most rank-correlated with the residual: the same screen as the residual-structure tests (:mod:`bearingtrade.fitting.screen`). A
     file with 3000 logged channels would otherwise ask for ~15 000 one-column terms and 4.5 million
     products, each a fit.
     """
     numeric = {c: np.asarray(v, dtype=float) for c, v in problem.columns.items()
                if np.unique(v).size >= 2 and np.all(np.isfinite(v))}
-    cap = getattr(problem, "max_other_columns", MAX_OTHER_COLUMNS)
-    return screen_columns(numeric, residual_Nm, problem.inputs, cap)
+    return screen_columns(numeric, residual_Nm, problem.inputs, problem.max_other_columns)
 
 
 def terms_for(problem, residual_Nm: np.ndarray, numeric: dict[str, np.ndarray] | None = None

@@ -17,11 +17,10 @@ from ..effects import Effect
 from ..errors import FitError
 from . import noise as noise_mod
 from .compare import structure
-from .fit import FitResult, fit
+from .fit import EVIDENCE_STRONG, FitResult, fit, on_evidence_scale
 from .model_form import SOURCE as MODEL_FORM_SOURCE
 from .problem import WARM_START_SUBSAMPLE, Problem
 
-EVIDENCE_STRONG = 6.0
 #: Pairs are fitted among this many leading single candidates (with parameters, not model forms).
 PAIR_CANDIDATES = 4
 #: Above this many rows the pairs (and the second effects on top of the best one) are first fitted on the
@@ -183,8 +182,7 @@ def second_effect(problem: Problem, refit_existing, best_eff: Effect, best: FitR
             r = _slim(fit(problem, refit_existing + [best_eff, eff]))
         except FitError:
             continue
-        if c_hat > 1.0:
-            r.bic = r.rss / c_hat + r.k * math.log(problem.n)
+        on_evidence_scale(r, problem.n, c_hat)
         if r.unidentifiable:
             continue
         pairs.append((eff, r))

@@ -44,6 +44,7 @@ from ..spec import implausible_warnings, present_keys
 from . import noise as noise_mod
 from . import rows as rows_mod
 from .noise import NoiseFloor
+from .screen import MAX_OTHER_COLUMNS
 
 ERROR_MODELS = ("auto", "sigma", "relative", "absolute", "angle", "stroke")
 #: Relative residual floor: below it, fits are "exact" (1 ppm).
@@ -98,6 +99,9 @@ class Problem:
     signed_torque = False
     #: diagnose may search the grammar for a term the library misses (not on a trace's bin means)
     searches_terms = True
+    #: columns beyond the model's and the effects' that the structure tests and the proposal search take
+    #: (the rest are screened out: :mod:`bearingtrade.fitting.screen`; ``--max-columns`` sets it)
+    max_other_columns = MAX_OTHER_COLUMNS
     #: fits kept by their arguments (:func:`~bearingtrade.fitting.fit.fit`), or None: a warm-start subsample's
     fit_memo: dict | None = None
 

@@ -25,7 +25,6 @@ and leaves no significant structure.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -33,12 +32,12 @@ import numpy as np
 from ..effects import CONDITIONS
 from ..errors import BearingtradeError, FitError
 from .compare import structure
-from .fit import FitResult, fit
+from .fit import EVIDENCE_STRONG, FitResult, fit, on_evidence_scale
 from .grammar import build_effect, function_source, search_columns, terms_for
 from .noise import DETECT_RATIO
 from .problem import Problem
+from .screen import listed
 
-EVIDENCE_STRONG = 6.0
 HELD_OUT_FOLDS = 4
 HELD_OUT_SEED = 20261223
 #: At most this many proposals are kept (best BIC first).
@@ -57,12 +56,6 @@ def needs_search(problem: Problem, final: FitResult, s_final) -> bool:
     if not problem.floor.exists:
         return False
     return f.passes is False or (f.ratio_to_noise is not None and f.ratio_to_noise > DETECT_RATIO)
-
-
-def _rescale(r: FitResult, problem: Problem, c_hat: float) -> FitResult:
-    if c_hat > 1.0:
-        r.bic = r.rss / c_hat + r.k * math.log(problem.n)
-    return r
 
 
 def _folds(problem: Problem) -> list[np.ndarray]:
@@ -141,12 +134,11 @@ def propose(problem: Problem, refit_existing, final: FitResult, final_label: str
     fitted = []
     columns, screened_out = search_columns(problem, residual)
     if screened_out:
-        shown = ", ".join(screened_out[:8]) + (f" and {len(screened_out) - 8} more" if len(screened_out) > 8 else "")
         out["screened_out"] = screened_out
         kept = len([c for c in columns if c not in problem.inputs and c not in CONDITIONS])
         out["note"] = (f"terms were built on the columns the model and effects use plus the {kept} other column(s) "
                        f"most rank-correlated with the residual of {final_label}; {len(screened_out)} other column(s) "
-                       f"were not searched ({shown}); --max-columns raises the cap")
+                       f"were not searched ({listed(screened_out)}); --max-columns raises the cap")
     for term in terms_for(problem, residual, columns):
         while term["name"] in taken:
             term["name"] += "_2"
@@ -155,7 +147,7 @@ def propose(problem: Problem, refit_existing, final: FitResult, final_label: str
         eff = build_effect(term)
         try:
             with np.errstate(all="ignore"):
-                r = _rescale(fit(problem, list(refit_existing) + [eff]), problem, c_hat)
+                r = on_evidence_scale(fit(problem, list(refit_existing) + [eff]), problem.n, c_hat)
         except (FitError, BearingtradeError):
             continue
         out["tried"] += 1

@@ -66,9 +66,14 @@ def screen_columns(columns: Mapping[str, np.ndarray], resid: np.ndarray, model_c
     return kept, [others[i] for i in order[max_other:]]
 
 
+def listed(names: list[str], most: int = 8) -> str:
+    """``a, b, c and 12 more``: the first ``most`` names of a list a note cannot print whole."""
+    return ", ".join(names[:most]) + (f" and {len(names) - most} more" if len(names) > most else "")
+
+
 def screen_note(dropped: list[str], kept_other: int, max_other: int) -> str:
     """The sentence that says what the structure tests did not look at."""
-    shown = ", ".join(dropped[:8]) + (f" and {len(dropped) - 8} more" if len(dropped) > 8 else "")
+    shown = listed(dropped)
     return (f"the residual-structure tests took the columns the model and effects use plus the {kept_other} other "
             f"column(s) most rank-correlated with the residual; {len(dropped)} other column(s) were not tested "
             f"({shown}); --max-columns raises the cap of {max_other} (a finding on a screened-in column is a lead: "

@@ -31,6 +31,8 @@ geometry (:func:`exact_constants`) and every load on that geometry costs a cube 
 
 from __future__ import annotations
 
+import functools
+
 import math
 from dataclasses import dataclass
 
@@ -194,11 +196,6 @@ def ellipticity(curvature_rolling: ArrayLike, curvature_transverse: ArrayLike,
     return _solve_ellipticity(cx, cy, tolerance, max_iterations)[0]
 
 
-#: Scalar solves already done: one joint asks for the same two contacts (inner, outer) several times per
-#: command (the friction model, the design checks, the stiffness), each a Newton solve of ~0.5 ms.
-_SCALAR_SOLVES: dict[tuple[float, float, float, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-
-
 def _solve_ellipticity(cx: np.ndarray, cy: np.ndarray, tolerance: float = 1e-12, max_iterations: int = 30,
                        start: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """k, and K(m), E(m) of the major-axis ellipticity max(k, 1/k) from the last Newton evaluation.
@@ -208,15 +205,17 @@ def _solve_ellipticity(cx: np.ndarray, cy: np.ndarray, tolerance: float = 1e-12,
     scalar curvatures solved before returns (copies of) the kept answer, the same numbers.
     """
     if start is None and np.ndim(cx) == 0 and np.ndim(cy) == 0:
-        key = (float(cx), float(cy), float(tolerance), int(max_iterations))
-        hit = _SCALAR_SOLVES.get(key)
-        if hit is None:
-            hit = tuple(np.asarray(a) for a in _solve_ellipticity_newton(cx, cy, tolerance, max_iterations, None))
-            if len(_SCALAR_SOLVES) >= 256:
-                _SCALAR_SOLVES.clear()
-            _SCALAR_SOLVES[key] = hit
+        hit = _scalar_solve(float(cx), float(cy), float(tolerance), int(max_iterations))
         return tuple(a.copy() for a in hit)  # copies: a caller may change its arrays in place
     return _solve_ellipticity_newton(cx, cy, tolerance, max_iterations, start)
+
+
+@functools.lru_cache(maxsize=256)
+def _scalar_solve(cx: float, cy: float, tolerance: float, max_iterations: int):
+    """One scalar solve, kept: one joint asks for the same two contacts (inner, outer) several times per
+    command (the friction model, the design checks, the stiffness), each a Newton solve of ~0.5 ms."""
+    return tuple(np.asarray(a) for a in _solve_ellipticity_newton(np.asarray(cx), np.asarray(cy), tolerance,
+                                                                   max_iterations, None))
 
 
 def _solve_ellipticity_newton(cx: np.ndarray, cy: np.ndarray, tolerance: float, max_iterations: int,
